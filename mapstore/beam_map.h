@@ -27,11 +27,20 @@ struct MarkerObservation {
   std::array<Eigen::Vector2d, 4> corners;  // raw image pixels
 };
 
+// A keyframe's view of one keypoint (BeamMap::keypoints): what the hybrid
+// bundle adjustment of a saved map needs.
+struct KeypointObservation {
+  int keypoint = -1;                                // index into BeamMap::keypoints
+  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();  // raw image pixels
+  int octave = 0;                                   // ORB level: sigma 1.2^octave px
+};
+
 struct Keyframe {
   int64_t frame_index = 0;
   double timestamp = 0.0;  // Unix seconds, mid-exposure
   Rigid3d T_beam_camera = Rigid3d::Identity();
   std::vector<MarkerObservation> observations;
+  std::vector<KeypointObservation> keypoint_observations;
 };
 
 struct Keypoint {

@@ -97,6 +97,13 @@ void ToProto(const BeamMap& map, mapfile::BeamMapFile* file) {
         po->add_corners_px(c.y());
       }
     }
+    for (const KeypointObservation& o : kf.keypoint_observations) {
+      mapfile::KeypointObservation* po = pk->add_keypoint_observations();
+      po->set_keypoint(uint32_t(o.keypoint));
+      po->set_u(o.pixel.x());
+      po->set_v(o.pixel.y());
+      po->set_octave(uint32_t(o.octave));
+    }
   }
   for (const Keypoint& kp : map.keypoints) {
     mapfile::Keypoint* pk = file->add_keypoints();
@@ -162,6 +169,16 @@ Status FromProto(const mapfile::BeamMapFile& file, BeamMap* map) {
       }
       kf.observations.push_back(o);
     }
+    kf.keypoint_observations.reserve(pk.keypoint_observations_size());
+    for (const mapfile::KeypointObservation& po : pk.keypoint_observations()) {
+      KeypointObservation o;
+      // Values too large for an int become -1 and fail ValidateBeamMap below.
+      o.keypoint =
+          po.keypoint() > uint32_t(std::numeric_limits<int>::max()) ? -1 : int(po.keypoint());
+      o.pixel = Eigen::Vector2d(po.u(), po.v());
+      o.octave = po.octave() > 31u ? -1 : int(po.octave());
+      kf.keypoint_observations.push_back(o);
+    }
     out.keyframes.push_back(std::move(kf));
   }
   out.keypoints.reserve(file.keypoints_size());
@@ -220,6 +237,17 @@ Status ValidateBeamMap(const BeamMap& map) {
       for (const Eigen::Vector2d& c : o.corners) {
         if (!c.allFinite()) return Status::Error(field + ": non-finite observed corner");
       }
+    }
+    for (size_t j = 0; j < kf.keypoint_observations.size(); ++j) {
+      const KeypointObservation& o = kf.keypoint_observations[j];
+      const std::string obs = field + ".keypoint_observations[" + std::to_string(j) + "]";
+      if (o.keypoint < 0 || size_t(o.keypoint) >= map.keypoints.size()) {
+        return Status::Error(obs + ": keypoint index " + std::to_string(o.keypoint) +
+                             " is not one of the map's " + std::to_string(map.keypoints.size()) +
+                             " keypoints");
+      }
+      if (!o.pixel.allFinite()) return Status::Error(obs + ": non-finite pixel");
+      if (o.octave < 0) return Status::Error(obs + ": octave out of range (0-31)");
     }
   }
   for (size_t i = 0; i < map.keypoints.size(); ++i) {

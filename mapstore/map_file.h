@@ -24,7 +24,7 @@ namespace kerf {
 // The format version this code writes. Bump the minor when adding fields,
 // the major only when old readers would misread a file.
 inline constexpr uint32_t kMapFormatMajor = 1;
-inline constexpr uint32_t kMapFormatMinor = 0;
+inline constexpr uint32_t kMapFormatMinor = 1;  // 1.1: keypoint observations per keyframe
 inline constexpr size_t kMapHeaderSize = 32;
 
 // Writes atomically: temporary file in the same folder, fsync, rename, fsync

@@ -502,17 +502,27 @@ void KeypointMap::ApplyBundle(const KeypointBundle& bundle) {
   }
 }
 
-std::vector<Keypoint> KeypointMap::ExportKeypoints() const {
-  std::vector<Keypoint> out;
+void KeypointMap::ExportTo(BeamMap* map) const {
+  map->keypoints.clear();
+  for (Keyframe& kf : map->keyframes) kf.keypoint_observations.clear();
   for (const Landmark& lm : landmarks_) {
     if (lm.bad || int(lm.observations.size()) < options_.min_observations) continue;
+    const int index = int(map->keypoints.size());
     Keypoint k;
     k.position_beam = lm.position;
     k.descriptor.resize(32);
     std::memcpy(k.descriptor.data(), lm.descriptor.data(), 32);
-    out.push_back(std::move(k));
+    map->keypoints.push_back(std::move(k));
+    for (const auto& [slot, feature] : lm.observations) {
+      const KeyframeSlot& s = keyframes_[slot];
+      if (s.keyframe < 0 || size_t(s.keyframe) >= map->keyframes.size()) continue;
+      KeypointObservation o;
+      o.keypoint = index;
+      o.pixel = s.features.pixels[feature];
+      o.octave = s.features.octaves[feature];
+      map->keyframes[s.keyframe].keypoint_observations.push_back(o);
+    }
   }
-  return out;
 }
 
 std::vector<int> KeypointMap::CovisibleKeyframes(int keyframe) const {

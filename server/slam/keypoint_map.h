@@ -169,8 +169,11 @@ class KeypointMap {
   // Writes back refined points and drops observations flagged as outliers.
   void ApplyBundle(const KeypointBundle& bundle);
 
-  // Landmarks seen in at least `min_observations` keyframes (map file).
-  std::vector<Keypoint> ExportKeypoints() const;
+  // The map file's view: landmarks seen in at least `min_observations`
+  // keyframes become `map->keypoints`, and each keyframe of `map` gets its
+  // observations of them (replacing any it had), so a saved map can be
+  // bundle-adjusted again with its keypoints.
+  void ExportTo(BeamMap* map) const;
 
   // Keyframes (BeamMap indices) sharing a landmark with `keyframe`.
   std::vector<int> CovisibleKeyframes(int keyframe) const;

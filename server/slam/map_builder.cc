@@ -740,7 +740,7 @@ Status MapBuilder::Finish(BeamMap* out, MappingReport* report) {
     r.trajectory = trajectory_;
   }
   if (keypoints_) {
-    map.keypoints = keypoints_->ExportKeypoints();
+    keypoints_->ExportTo(&map);
     r.keypoints = int(map.keypoints.size());
   }
   r.frames_tracked_by_keypoints = frames_by_keypoints_;

@@ -7,6 +7,8 @@
 #include <sstream>
 #include <unordered_map>
 
+#include "server/slam/map_keypoint_bundle.h"
+
 namespace kerf {
 namespace {
 
@@ -159,8 +161,11 @@ Status MergeMaps(const MapMergeOptions& options, const BeamMap& a, const BeamMap
     if (!in_a.count(m.id)) out.markers.push_back(m);
   }
   const bool same_camera = SameCamera(a.camera, b.camera);
+  // B's keypoints follow A's, so B's keyframes' references shift by A's count.
+  const int keypoint_offset = int(out.keypoints.size());
   if (same_camera) {
     for (Keyframe kf : b_in_a.keyframes) {
+      for (KeypointObservation& o : kf.keypoint_observations) o.keypoint += keypoint_offset;
       // B's views of markers on which the maps disagree would pull A's pose.
       std::vector<MarkerObservation> obs;
       for (const MarkerObservation& o : kf.observations) {
@@ -174,7 +179,8 @@ Status MergeMaps(const MapMergeOptions& options, const BeamMap& a, const BeamMap
   if (options.bundle_adjust && !out.keyframes.empty() && same_camera) {
     BundleAdjustmentOptions ba = options.ba;
     ba.gauge_marker_id = a.markers.front().id;
-    KERF_RETURN_IF_ERROR(BundleAdjust(ba, &out, &r.ba).WithContext("merge: bundle adjustment"));
+    KERF_RETURN_IF_ERROR(BundleAdjustMap(ba, options.keypoints, &out, &r.ba)
+                             .WithContext("merge: bundle adjustment"));
     r.adjusted = true;
   }
   *merged = std::move(out);

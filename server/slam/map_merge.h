@@ -6,9 +6,11 @@
 //     `inlier_threshold` wins, refit on all inlier corners;
 //  3. refusal when fewer than `min_common_markers` agree or the inlier
 //     fraction is below `min_inlier_fraction` (the message gives the counts);
-//  4. union: B's markers and keyframes mapped into A's frame (common markers
-//     keep A's pose as the start), then a global bundle adjustment of the
-//     union when both maps carry keyframes.
+//  4. union: B's markers, keyframes and keypoints mapped into A's frame
+//     (common markers keep A's pose as the start), then a global bundle
+//     adjustment of the union when both maps carry keyframes, with the
+//     keypoints where the maps kept their observations
+//     (map_keypoint_bundle.h).
 #pragma once
 
 #include <cstdint>
@@ -19,6 +21,7 @@
 #include "server/core/geometry.h"
 #include "server/core/status.h"
 #include "server/slam/bundle_adjustment.h"
+#include "server/slam/keypoint_map.h"
 
 namespace kerf {
 
@@ -29,6 +32,9 @@ struct MapMergeOptions {
   int ransac_iterations = 200;       // capped at the number of common markers (exhaustive)
   bool bundle_adjust = true;         // global BA of the union (needs keyframes)
   BundleAdjustmentOptions ba;
+  // Keypoints (format 1.1 observations) join the union's BA with these
+  // weights (tau_m) and loss settings, as in mapping.
+  KeypointOptions keypoints;
   uint32_t seed = 1;
 };
 

@@ -50,10 +50,16 @@ BeamMap MakeMap() {
     }
     map.keyframes.push_back(kf);
   }
-  Keypoint kp;
-  kp.position_beam = Eigen::Vector3d(0.1, 0.2, 0.3);
-  for (int b = 0; b < 32; ++b) kp.descriptor.push_back(static_cast<uint8_t>(b * 7 + 1));
-  map.keypoints.push_back(kp);
+  for (int i = 0; i < 2; ++i) {
+    Keypoint kp;
+    kp.position_beam = Eigen::Vector3d(0.1, 0.2 + i, 0.3);
+    for (int b = 0; b < 32; ++b) kp.descriptor.push_back(static_cast<uint8_t>(b * 7 + 1 + i));
+    map.keypoints.push_back(kp);
+  }
+  // Keypoint 1 seen by keyframes 0 and 2, keypoint 0 by keyframe 1.
+  map.keyframes[0].keypoint_observations.push_back({1, Eigen::Vector2d(10.125, 20.5), 0});
+  map.keyframes[1].keypoint_observations.push_back({0, Eigen::Vector2d(640.75, 359.25), 3});
+  map.keyframes[2].keypoint_observations.push_back({1, Eigen::Vector2d(1279.5, 0.5), 7});
   map.camera.model = CameraModelType::kFisheye;
   map.camera.width = 1280;
   map.camera.height = 720;
@@ -90,6 +96,15 @@ void ExpectMapsEqual(const BeamMap& a, const BeamMap& b) {
         EXPECT_EQ(a.keyframes[k].observations[j].corners[c],
                   b.keyframes[k].observations[j].corners[c]);
       }
+    }
+    ASSERT_EQ(a.keyframes[k].keypoint_observations.size(),
+              b.keyframes[k].keypoint_observations.size());
+    for (size_t j = 0; j < a.keyframes[k].keypoint_observations.size(); ++j) {
+      const KeypointObservation& oa = a.keyframes[k].keypoint_observations[j];
+      const KeypointObservation& ob = b.keyframes[k].keypoint_observations[j];
+      EXPECT_EQ(oa.keypoint, ob.keypoint);
+      EXPECT_EQ(oa.pixel, ob.pixel);
+      EXPECT_EQ(oa.octave, ob.octave);
     }
   }
   ASSERT_EQ(a.keypoints.size(), b.keypoints.size());
@@ -267,6 +282,17 @@ TEST(MapFile, AcceptsNewerMinorVersion) {
   ExpectMapsEqual(MakeMap(), map);
 }
 
+TEST(MapFile, ReadsFormat10FilesWithoutKeypointObservations) {
+  BeamMap old = MakeMap();
+  for (Keyframe& kf : old.keyframes) kf.keypoint_observations.clear();
+  std::string bytes;
+  ASSERT_TRUE(EncodeMap(old, &bytes).ok());
+  BeamMap map;
+  const Status status = DecodeMap(WithVersion(bytes, 1, 0), "v1.0.kmap", &map);
+  ASSERT_TRUE(status.ok()) << status.message();
+  ExpectMapsEqual(old, map);
+}
+
 TEST(MapFile, RefusesInvalidMapsOnWrite) {
   BeamMap map = MakeMap();
   map.markers[1].id = map.markers[0].id;
@@ -280,6 +306,14 @@ TEST(MapFile, RefusesInvalidMapsOnWrite) {
   status = WriteMapFile((testing::TempDir() / "cam.kmap").string(), map);
   ASSERT_FALSE(status.ok());
   EXPECT_NE(status.message().find("camera.params"), std::string::npos);
+
+  map = MakeMap();
+  map.keyframes[1].keypoint_observations[0].keypoint = 2;  // the map has 2 keypoints
+  status = WriteMapFile((testing::TempDir() / "kp.kmap").string(), map);
+  ASSERT_FALSE(status.ok());
+  EXPECT_NE(status.message().find("keyframes[1].keypoint_observations[0]"), std::string::npos)
+      << status.message();
+  EXPECT_NE(status.message().find("keypoint index 2"), std::string::npos) << status.message();
 
   map = MakeMap();
   map.tag_size = 0;

@@ -10,6 +10,8 @@ kerf_test(slam_map_quality_test SOURCES map_quality_test.cc
           LIBS kerf_slam LABEL unit TIMEOUT 60)
 kerf_test(slam_map_merge_test SOURCES map_merge_test.cc
           LIBS kerf_slam LABEL unit TIMEOUT 120)
+kerf_test(slam_map_keypoint_bundle_test SOURCES map_keypoint_bundle_test.cc
+          LIBS kerf_slam kerf_mapformat LABEL unit TIMEOUT 60)
 kerf_test(slam_map_interop_test SOURCES map_interop_test.cc
           LIBS kerf_slam kerf_mapformat LABEL unit TIMEOUT 60)
 kerf_test(slam_segmented_map_builder_test SOURCES segmented_map_builder_test.cc
