@@ -30,6 +30,11 @@ store: /var/lib/kerf/store
 # kerf/status period, seconds.
 status_period_s: 1.0
 
+# Live mapping (the start-mapping request) uses hybrid ORB keypoints as
+# `kerf map` does: they carry tracking over stretches of beam without tags
+# and are saved with the map. false = markers only (less CPU per frame).
+mapping_keypoints: true
+
 tools:
   # One pipeline (capture -> detect -> track -> publish) per tool, each on
   # its own threads.

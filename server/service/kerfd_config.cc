@@ -71,13 +71,16 @@ Status ParseKerfdConfig(const std::string& text, const std::string& name,
   }
   if (!root.IsMap()) return Status::Error(name + ": expected a mapping at the top level");
   const std::string top = name + ": ";
-  KERF_RETURN_IF_ERROR(CheckKeys(
-      root, {"server_id", "log_level", "dds", "ros2", "store", "status_period_s", "tools"}, top));
+  KERF_RETURN_IF_ERROR(CheckKeys(root,
+                                 {"server_id", "log_level", "dds", "ros2", "store",
+                                  "status_period_s", "mapping_keypoints", "tools"},
+                                 top));
   KERF_RETURN_IF_ERROR(Get(root, "server_id", top, &c->server_id));
   KERF_RETURN_IF_ERROR(Get(root, "log_level", top, &c->log_level));
   KERF_RETURN_IF_ERROR(Get(root, "ros2", top, &c->ros2));
   KERF_RETURN_IF_ERROR(Get(root, "store", top, &c->store));
   KERF_RETURN_IF_ERROR(Get(root, "status_period_s", top, &c->status_period_s));
+  KERF_RETURN_IF_ERROR(Get(root, "mapping_keypoints", top, &c->mapping_keypoints));
   if (!IsValidId(c->server_id)) return Status::Error(top + "server_id: not a valid id");
   if (LogLevelFromName(c->log_level) < 0) {
     return Status::Error(top + "log_level: '" + c->log_level +

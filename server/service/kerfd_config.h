@@ -37,6 +37,7 @@ struct KerfdConfig {
   bool ros2 = true;
   std::string store;  // store folder ("" = empty in-memory store)
   double status_period_s = 1.0;
+  bool mapping_keypoints = true;  // hybrid ORB keypoints in live mapping
   std::vector<ToolConfig> tools;
 };
 

@@ -24,6 +24,7 @@ TEST(KerfdConfigTest, TheDeployExampleParses) {
   EXPECT_DOUBLE_EQ(c.tools[0].tag_size, 0.020);
   EXPECT_EQ(c.domain, 0);
   EXPECT_TRUE(c.ros2);
+  EXPECT_TRUE(c.mapping_keypoints);
   // Relative DDS config resolved against the file's folder.
   EXPECT_EQ(
       c.dds_config,
@@ -60,6 +61,8 @@ TEST(KerfdConfigTest, ErrorsNameTheField) {
       {"tools:\n  - {tool_id: a, source: 'v4l2:/dev/video0', preload: true}\n",
        "tools[0].preload: only for image folders"},
       {"tools:\n  - {tool_id: a, source: orbit, preload: maybe}\n", "tools[0].preload"},
+      {"mapping_keypoints: sometimes\ntools:\n  - {tool_id: a, source: orbit}\n",
+       "mapping_keypoints"},
       {"tools: [\n", "test.yaml: line"},
       {"- 1\n", "expected a mapping"},
   };
@@ -70,6 +73,15 @@ TEST(KerfdConfigTest, ErrorsNameTheField) {
     EXPECT_NE(s.message().find(k.expected), std::string::npos) << s.message();
     EXPECT_EQ(s.message().rfind("test.yaml", 0), 0u) << s.message();
   }
+}
+
+TEST(KerfdConfigTest, LiveMappingKeypointsCanBeTurnedOff) {
+  KerfdConfig c;
+  ASSERT_TRUE(Parse("tools:\n  - {tool_id: a, source: orbit}\n", &c).ok());
+  EXPECT_TRUE(c.mapping_keypoints);
+  ASSERT_TRUE(
+      Parse("mapping_keypoints: false\ntools:\n  - {tool_id: a, source: orbit}\n", &c).ok());
+  EXPECT_FALSE(c.mapping_keypoints);
 }
 
 TEST(KerfdConfigTest, ImageSourcesWithoutAnImagePipelineSaySo) {

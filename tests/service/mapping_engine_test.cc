@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -166,6 +167,23 @@ TEST_F(MappingEngineTest, MapsStoresAndReconstructsTheBeam) {
   s = MarkerCornerError(map.markers, sweep.truth, &error);
   ASSERT_TRUE(s.ok()) << s.message();
   EXPECT_LT(error.rms, 0.002) << "corner RMS " << error.rms * 1e3 << " mm";
+  // Live mapping runs the hybrid keypoints (mapping_keypoints defaults on):
+  // the stored version keeps them with their keyframe observations, and those
+  // re-project onto the wood where they were seen.
+  ASSERT_FALSE(map.keypoints.empty());
+  double squared = 0;
+  size_t observations = 0;
+  for (const Keyframe& kf : map.keyframes) {
+    for (const KeypointObservation& o : kf.keypoint_observations) {
+      Eigen::Vector2d px;
+      ASSERT_TRUE(map.camera.Project(
+          kf.T_beam_camera.inverse() * map.keypoints[o.keypoint].position_beam, &px));
+      squared += (px - o.pixel).squaredNorm();
+      ++observations;
+    }
+  }
+  ASSERT_GE(observations, 2 * map.keypoints.size());
+  EXPECT_LT(std::sqrt(squared / observations), 2.0) << observations << " keypoint observations";
   std::printf("%zu of %zu tags mapped from %zu frames, corner RMS %.2f mm, mesh %zu triangles\n",
               record.marker_ids.size(), truth_ids.size(), sweep.frames.size(), error.rms * 1e3,
               record.mesh->triangles.size());

@@ -185,7 +185,12 @@ class EngineMappingSession : public MappingSession {
         if (!d.family.empty() && d.family != tool_.family) continue;
         observations.push_back({d.id, d.corners});
       }
-      builder_.AddFrame(static_cast<int64_t>(frame->seq), frame->exposure_time, observations);
+      if (engine_.keypoints) {
+        builder_.AddFrame(static_cast<int64_t>(frame->seq), frame->exposure_time, observations,
+                          *image);
+      } else {
+        builder_.AddFrame(static_cast<int64_t>(frame->seq), frame->exposure_time, observations);
+      }
       ++frames_;
     }
   }
@@ -242,6 +247,7 @@ Status MappingEngine::Start(const std::string& tool_id, const std::string& beam_
   options.builder.family = tool.family;
   options.builder.tag_size = tool.tag_size;
   options.builder.software_version = "kerfd";
+  options.builder.keypoints.enabled = options_.keypoints;
   std::string error;
   if (!options.builder.Check(&error)) return Status::Error("mapping options: " + error);
   MarkerDetectorOptions detector_options;

@@ -53,6 +53,10 @@ struct MappingEngineOptions {
   std::string store_root;         // the MapStore (created when missing)
   MeshReconstructor reconstruct;  // may be empty: maps are stored without a mesh
   size_t queue_frames = kMappingQueueFrames;
+  // Hybrid ORB keypoints on the mapping images (keypoint_map.h), as in
+  // `kerf map`: they carry tracking over stretches without tags and are
+  // saved with the map. kerfd.yaml: `mapping_keypoints`.
+  bool keypoints = true;
   std::function<void(int level, const std::string& message)> log;  // may be empty
 };
 

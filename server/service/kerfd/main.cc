@@ -88,6 +88,7 @@ int Run(int argc, char** argv) {
   MappingEngineOptions mapping_options;
   mapping_options.store_root = store_root;
   mapping_options.log = log;
+  mapping_options.keypoints = config.mapping_keypoints;
   mapping_options.reconstruct = ReconstructMappedBeam;
   auto mapping = std::make_shared<MappingEngine>(mapping_options);
   auto images = [&store_root, &mapping](const ToolConfig& t, ToolSpec* spec) -> kerf::Status {
