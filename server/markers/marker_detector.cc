@@ -71,6 +71,20 @@ std::vector<MarkerDetection> MarkerDetector::DetectInRegions(const cv::Mat& imag
   return out;
 }
 
+std::vector<MarkerDetection> DetectInEachRegion(MarkerDetector* detector, const cv::Mat& image,
+                                                const std::vector<cv::Rect>& regions) {
+  std::vector<MarkerDetection> out;
+  for (const cv::Rect& region : regions) {
+    for (MarkerDetection& d : detector->DetectInRegions(image, {region})) {
+      const bool seen = std::any_of(out.begin(), out.end(), [&](const MarkerDetection& e) {
+        return e.id == d.id && (e.corners[0] - d.corners[0]).norm() < 2.0;
+      });
+      if (!seen) out.push_back(std::move(d));
+    }
+  }
+  return out;
+}
+
 std::vector<cv::Rect> MergeRegions(const std::vector<cv::Rect>& regions,
                                    const cv::Size& image_size) {
   const cv::Rect bounds(0, 0, image_size.width, image_size.height);

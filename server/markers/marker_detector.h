@@ -128,6 +128,12 @@ class MarkerDetector {
                                                        const std::vector<cv::Rect>& regions);
 };
 
+// Searches each region on its own (DetectInRegions merges overlapping
+// regions into their bounding box, which a compact plan avoids on purpose)
+// and reports a marker found from two regions once.
+std::vector<MarkerDetection> DetectInEachRegion(MarkerDetector* detector, const cv::Mat& image,
+                                                const std::vector<cv::Rect>& regions);
+
 // Builds the detector for `options.family` (and loads the STag codebook).
 Status CreateMarkerDetector(const MarkerDetectorOptions& options,
                             std::unique_ptr<MarkerDetector>* detector);

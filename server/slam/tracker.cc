@@ -331,16 +331,7 @@ TrackingResult Tracker::ProcessImage(const cv::Mat& image, double timestamp) {
              PlanRegions(timestamp, &regions, &predicted_ids);
   std::vector<MarkerDetection> detections;
   if (roi) {
-    // Region by region: the detector merges overlapping regions of one call
-    // into their bounding box, which CompactRegions avoided on purpose.
-    for (const cv::Rect& region : regions) {
-      for (MarkerDetection& d : detector_->DetectInRegions(image, {region})) {
-        const bool seen = std::any_of(detections.begin(), detections.end(), [&](const auto& e) {
-          return e.id == d.id && (e.corners[0] - d.corners[0]).norm() < 2.0;
-        });
-        if (!seen) detections.push_back(std::move(d));
-      }
-    }
+    detections = DetectInEachRegion(detector_.get(), image, regions);
   } else {
     detections = detector_->Detect(image);
   }

@@ -22,6 +22,8 @@ kerf_test(slam_cmd_map_test SOURCES cmd_map_test.cc
           LIBS kerf_cli LABEL integration TIMEOUT 120)
 kerf_test(slam_map_from_images_test SOURCES map_from_images_test.cc
           LIBS kerf_cli LABEL integration TIMEOUT 180)
+kerf_test(slam_mapping_detection_test SOURCES mapping_detection_test.cc
+          LIBS kerf_slam kerf_synth kerf_markers LABEL integration TIMEOUT 120)
 kerf_test(slam_rendered_mapping_test SOURCES rendered_mapping_test.cc
           LIBS kerf_slam kerf_synth kerf_markers LABEL integration TIMEOUT 240)
 # Hybrid keypoints on rendered beams (tags only at the ends of a 3 m beam;

@@ -14,6 +14,7 @@
 #include "mapstore/store/map_store.h"
 #include "server/markers/marker_detector.h"
 #include "server/service/bounded_queue.h"
+#include "server/slam/mapping_detection.h"
 #include "server/slam/segmented_map_builder.h"
 
 namespace kerf::service {
@@ -181,7 +182,7 @@ class EngineMappingSession : public MappingSession {
         continue;
       }
       std::vector<MarkerObservation> observations;
-      for (const MarkerDetection& d : detector_->Detect(*image)) {
+      for (const MarkerDetection& d : detection_.Detect(*image)) {
         if (!d.family.empty() && d.family != tool_.family) continue;
         observations.push_back({d.id, d.corners});
       }
@@ -200,8 +201,10 @@ class EngineMappingSession : public MappingSession {
   const std::string beam_id_;
   const MappingTool tool_;
   std::unique_ptr<MarkerDetector> detector_;  // worker thread only
-  SegmentedMapBuilder builder_;               // worker thread, then Finish() after the join
-  BoundedQueue<Frame> queue_;                 // drops the oldest frame when the worker falls behind
+  MappingDetection detection_{detector_.get(),
+                              MappingDetectionOptions()};  // ROI between full searches
+  SegmentedMapBuilder builder_;  // worker thread, then Finish() after the join
+  BoundedQueue<Frame> queue_;    // drops the oldest frame when the worker falls behind
   std::atomic<bool> closing_{false};
   std::atomic<bool> abandon_{false};
   std::thread worker_;
