@@ -74,8 +74,10 @@ std::vector<MarkerDetection> MarkerDetector::DetectInRegions(const cv::Mat& imag
 std::vector<MarkerDetection> DetectInEachRegion(MarkerDetector* detector, const cv::Mat& image,
                                                 const std::vector<cv::Rect>& regions) {
   std::vector<MarkerDetection> out;
+  const cv::Mat gray = ToGray8(image);  // once, not per region
+  if (gray.empty()) return out;
   for (const cv::Rect& region : regions) {
-    for (MarkerDetection& d : detector->DetectInRegions(image, {region})) {
+    for (MarkerDetection& d : detector->DetectInRegions(gray, {region})) {
       const bool seen = std::any_of(out.begin(), out.end(), [&](const MarkerDetection& e) {
         return e.id == d.id && (e.corners[0] - d.corners[0]).norm() < 2.0;
       });
