@@ -263,7 +263,8 @@ void ReplayGlobalBundleAdjustment(const Sequence& seq, size_t begin,
     run->global_ba_cpu = ThreadCpuSeconds() - t0;
 }
 
-MapRun RunMapping(const Sequence& seq, size_t begin, size_t end, bool replay_ba = true) {
+MapRun RunMapping(const Sequence& seq, size_t begin, size_t end, bool replay_ba = true,
+                  bool keep_warped = false) {
   MapRun run;
   MarkerDetectorOptions detector_options;
   detector_options.family = seq.family;
@@ -276,6 +277,7 @@ MapRun RunMapping(const Sequence& seq, size_t begin, size_t end, bool replay_ba 
   MapFromImagesOptions options;
   options.mapping.builder.family = seq.family;
   options.mapping.builder.tag_size = seq.tag_size;
+  options.mapping.builder.keep_warped_map = keep_warped;
   double last_progress = 0.0;
   const double t0 = ThreadCpuSeconds(), p0 = ProcessCpuSeconds();
   MapFromImagesTimings timings;
@@ -354,8 +356,9 @@ void PrintMatrixHeader() {
       "| configuration | frames used | tags mapped / mappable / total | corner RMS (mm) | corner "
       "max (mm) | ATE RMS (mm) | frames localized | segments merged / started | detect (ms/frame "
       "CPU) | mapping (ms/frame CPU) | detect + map (frames/s, one core) | Finish (s CPU) | "
-      "global BA (s CPU) | BA problem (keyframes / tags / observations) |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+      "global BA (s CPU) | BA problem (keyframes / tags / observations) | keyframes | map RMS / "
+      "keyframe median (px) |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
 }
 
 void PrintMatrixRow(const Config& c, const Sequence& seq, const MapRun& run) {
@@ -369,7 +372,7 @@ void PrintMatrixRow(const Config& c, const Sequence& seq, const MapRun& run) {
   const double per_frame = (run.detect_cpu + run.track_cpu) / std::max(1, run.frames);
   std::printf(
       "| %s | %d | %zu / %d / %zu | %s | %s | %s | %.0f %% | %d / %d | %.1f | %.1f | %.1f | %.2f | "
-      "%s | %d / %d / %d |\n",
+      "%s | %d / %d / %d | %d | %.2f / %.2f |\n",
       c.name.c_str(), run.frames, run.map.markers.size(), seq.mappable, seq.truth.size(),
       Mm(a.corners_ok, a.corners.rms).c_str(), Mm(a.corners_ok, a.corners.max).c_str(),
       Mm(a.ate_ok, a.ate.ate_rms, 2).c_str(),
@@ -377,7 +380,9 @@ void PrintMatrixRow(const Config& c, const Sequence& seq, const MapRun& run) {
       run.report.segments, 1e3 * run.detect_cpu / std::max(1, run.frames),
       1e3 * run.track_cpu / std::max(1, run.frames), per_frame > 0 ? 1.0 / per_frame : 0.0,
       run.finish_cpu, run.global_ba_cpu < 0 ? "–" : Num(run.global_ba_cpu, 2).c_str(),
-      run.global_ba.num_keyframes, run.global_ba.num_markers, run.global_ba.num_observations);
+      run.global_ba.num_keyframes, run.global_ba.num_markers, run.global_ba.num_observations,
+      run.report.keyframes, run.report.base.quality.residuals.rms_px,
+      run.report.base.quality.residuals.median_keyframe_rms_px);
   std::fflush(stdout);
   std::fprintf(stderr, "  %s: %s; process CPU %.2f s vs thread CPU %.2f s\n", c.name.c_str(),
                run.report.Summary().c_str(), run.process_cpu, run.thread_cpu);
@@ -558,28 +563,40 @@ int main(int argc, char** argv) {
         "| configuration | frames | tags mapped / total | corner RMS (mm) | corner max (mm) | "
         "bend: "
         "max tag-centre error across the axis (mm) | length error, outermost tags (mm) | ATE "
-        "RMS (mm) | frames localized | segments merged / started | BA RMS (px) |\n"
-        "|---|---|---|---|---|---|---|---|---|---|---|\n");
+        "RMS (mm) | frames localized | segments merged / started | BA RMS (px) | map RMS / "
+        "keyframe median (px) | saved by default? |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (const Config& c : RollingShutterConfigs(rs_line_s)) {
       if (!wanted(c)) continue;
       Sequence seq;
       if (!load(c, &seq)) continue;
-      const MapRun run = RunMapping(seq, 0, seq.images.size(), false);
+      // As kerf map / kerfd run it; a refused map is mapped again with
+      // keep_warped_map (kerf map --allow-warped) to show what was refused.
+      MapRun run = RunMapping(seq, 0, seq.images.size(), false);
+      std::string verdict = "saved";
       if (!run.status.ok()) {
-        std::printf("| %s | %d | mapping failed: %s |||||||||\n", c.Label().c_str(), run.frames,
+        std::fprintf(stderr, "  %s refused: %s\n", c.Label().c_str(), run.status.message().c_str());
+        verdict = "**refused**";
+        run = RunMapping(seq, 0, seq.images.size(), false, true);
+      }
+      if (!run.status.ok()) {
+        std::printf("| %s | %d | mapping failed: %s |||||||||||\n", c.Label().c_str(), run.frames,
                     run.status.message().c_str());
         std::fflush(stdout);
         continue;
       }
       const Accuracy a = Evaluate(seq, run);
-      std::printf("| %s | %d | %zu / %zu | %s | %s | %s | %s | %s | %.0f %% | %d / %d | %.2f |\n",
-                  c.Label().c_str(), run.frames, run.map.markers.size(), seq.truth.size(),
-                  Mm(a.corners_ok, a.corners.rms).c_str(), Mm(a.corners_ok, a.corners.max).c_str(),
-                  Mm(a.corners_ok, a.bend).c_str(), Mm(a.corners_ok, a.length_error).c_str(),
-                  Mm(a.ate_ok, a.ate.ate_rms, 2).c_str(),
-                  100.0 * run.report.trajectory.size() / std::max(1, run.frames),
-                  run.report.segments_merged, run.report.segments,
-                  run.report.base.global_ba.final_rms_px);
+      std::printf(
+          "| %s | %d | %zu / %zu | %s | %s | %s | %s | %s | %.0f %% | %d / %d | %.2f | %.2f / "
+          "%.2f | %s |\n",
+          c.Label().c_str(), run.frames, run.map.markers.size(), seq.truth.size(),
+          Mm(a.corners_ok, a.corners.rms).c_str(), Mm(a.corners_ok, a.corners.max).c_str(),
+          Mm(a.corners_ok, a.bend).c_str(), Mm(a.corners_ok, a.length_error).c_str(),
+          Mm(a.ate_ok, a.ate.ate_rms, 2).c_str(),
+          100.0 * run.report.trajectory.size() / std::max(1, run.frames),
+          run.report.segments_merged, run.report.segments, run.report.base.global_ba.final_rms_px,
+          run.report.base.quality.residuals.rms_px,
+          run.report.base.quality.residuals.median_keyframe_rms_px, verdict.c_str());
       std::fflush(stdout);
       std::fprintf(stderr, "  %s: %s\n", c.Label().c_str(), run.report.Summary().c_str());
     }

@@ -95,6 +95,7 @@ std::string MappingReport::Summary() const {
   s << frames << " frames, " << frames_tracked << " tracked, " << keyframes << " keyframes, "
     << markers << " markers (" << markers_rejected << " candidates rejected, "
     << dropped_markers.size() << " dropped as warped); ";
+  if (warped) s << "WARPED, kept on request; ";
   if (keypoints > 0 || frames_tracked_by_keypoints > 0) {
     s << keypoints << " keypoints, " << frames_tracked_by_keypoints
       << " frames tracked from keypoints (" << keypoint_seconds << " s); ";
@@ -705,6 +706,17 @@ Status MapBuilder::Finish(BeamMap* out, MappingReport* report) {
       return Status::Error("the map is still warped after dropping markers: " +
                            r.quality.Summary());
     }
+  }
+  // A map bent as a whole: every tag fits its views at ~1 px, none is
+  // flagged, yet the residual is far above the noise floor everywhere.
+  if (r.quality.warped()) {
+    if (!options_.keep_warped_map) {
+      if (report) *report = r;
+      return Status::Error(r.quality.residuals.message +
+                           " (to keep it anyway: MapBuilderOptions::keep_warped_map, "
+                           "kerf map --allow-warped)");
+    }
+    r.warped = true;
   }
   r.keyframes = int(map.keyframes.size());
   r.markers = int(map.markers.size());

@@ -114,6 +114,11 @@ struct MapBuilderOptions {
   // this fraction of the markers were flagged (the map is not trustworthy).
   MapQualityOptions quality;
   double max_warped_fraction = 0.1;
+  // Then the map-level residual check (CheckMapResiduals, map_quality.h): a
+  // map bent as a whole (rolling shutter, wrong calibration, fast motion)
+  // makes Finish fail, unless this is set: then the map is handed back and
+  // MappingReport::warped says so (`kerf map --allow-warped`).
+  bool keep_warped_map = false;
 
   // Re-localize every tracked frame against the final map (for the reported
   // trajectory); costs one PnP per frame.
@@ -156,7 +161,10 @@ struct MappingReport {
   int keypoints = 0;                    // landmarks in the saved map
   double keypoint_seconds = 0.0;        // ORB extraction, matching, triangulation, PnP
   BundleAdjustmentSummary global_ba;
-  MapQualityReport quality;          // after repair
+  MapQualityReport quality;  // after repair
+  // The map-level residual check failed and keep_warped_map kept the map;
+  // quality.residuals.message says why.
+  bool warped = false;
   std::vector<int> dropped_markers;  // flagged as warped and removed
   std::vector<TrajectoryPose> trajectory;
   std::string Summary() const;
@@ -177,7 +185,8 @@ class MapBuilder {
                               const cv::Mat& image);
 
   // Global BA, quality check and repair; `map` gets the result. Fails with a
-  // message when mapping never initialized or the map is warped beyond repair.
+  // message when mapping never initialized, the map is warped beyond repair,
+  // or its residuals say it is bent as a whole (unless keep_warped_map).
   Status Finish(BeamMap* map, MappingReport* report);
 
   bool initialized() const { return initialized_; }

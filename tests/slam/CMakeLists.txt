@@ -30,3 +30,8 @@ kerf_test(slam_rendered_mapping_test SOURCES rendered_mapping_test.cc
 # background keypoints against a tag-rich map).
 kerf_test(slam_keypoint_mapping_test SOURCES keypoint_mapping_test.cc
           LIBS kerf_slam kerf_synth kerf_markers LABEL integration TIMEOUT 300)
+# Warped-map check on rendered rolling-shutter vs global-shutter sweeps.
+kerf_test(slam_warped_map_rolling_shutter_test SOURCES warped_map_rolling_shutter_test.cc
+          LIBS kerf_slam kerf_synth kerf_markers LABEL integration TIMEOUT 240)
+kerf_test(slam_warped_map_residual_test SOURCES warped_map_residual_test.cc
+          LIBS kerf_slam LABEL unit TIMEOUT 60)

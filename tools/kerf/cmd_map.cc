@@ -98,6 +98,8 @@ int RunMapInfo(int argc, char** argv) {
     }
     j["reprojection_rms_px"] = quality.rms_px;
     j["flagged_markers"] = quality.flagged_ids;
+    j["median_keyframe_rms_px"] = quality.residuals.median_keyframe_rms_px;
+    j["warped"] = quality.warped();
     std::printf("%s\n", j.dump(2).c_str());
     return 0;
   }
@@ -326,6 +328,10 @@ int RunMapBuild(int argc, char** argv) {
   app.add_option("--trajectory", trajectory, "also write the camera trajectory (TUM)");
   app.add_option("--stag-codebook", detector_options.stag_codebook_path,
                  "STag codebook file or folder");
+  app.add_flag("--allow-warped", options.mapping.builder.keep_warped_map,
+               "save a map whose residuals say it is bent as a whole (rolling shutter, wrong "
+               "calibration, fast motion), with a WARNING; by default it is refused and nothing "
+               "is written");
   app.add_flag("-q,--quiet", quiet, "no progress output");
   try {
     app.parse(argc, argv);
@@ -378,8 +384,17 @@ int RunMapBuild(int argc, char** argv) {
                     &timings);
   if (!quiet) std::fprintf(stderr, "\n");
   if (!s.ok()) return Fail("", s.message() + "; nothing written");
+  // Only with --allow-warped can a warped map get here; the final (possibly
+  // merged) map is checked again so the warning covers every segment.
+  const MapResidualCheck residuals = CheckMapResiduals(options.mapping.builder.quality, map);
+  const bool warped = report.base.warped || residuals.warped;
   s = WriteMapFile(out, map);
   if (!s.ok()) return Fail("", s.message());
+  if (warped) {
+    std::fprintf(stderr, "kerf map: WARNING: saved a warped map (--allow-warped): %s\n",
+                 residuals.warped ? residuals.message.c_str()
+                                  : report.base.quality.residuals.message.c_str());
+  }
   if (!trajectory.empty()) {
     std::vector<TumPose> poses;
     for (const TrajectoryPose& p : report.trajectory) {
