@@ -47,6 +47,7 @@ add_subdirectory(mapstore)
 add_subdirectory(idl)
 add_subdirectory(client-sdk)
 add_subdirectory(tools)
+add_subdirectory(tools/testing)  # kerf_child_process: the tests' and benches' process spawner
 if(KERF_BUILD_TESTS)
   add_subdirectory(tests)
 endif()

@@ -22,10 +22,6 @@
 // cached under KERF_BENCH_IMAGE_DATA (default: the build folder), keyed by
 // the frame count.
 #include <benchmark/benchmark.h>
-#include <fcntl.h>
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -36,6 +32,7 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <thread>
 #include <vector>
@@ -43,13 +40,13 @@
 #include "client-sdk/client.h"
 #include "mapstore/store/map_store.h"
 #include "server/slam/map_evaluation.h"
-
-extern char** environ;
+#include "tools/testing/child_process.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 using kerf::client::ToolPose;
+using kerf::testing::ChildProcess;
 
 constexpr int kClipFrames = 60;     // 2 s at 30 fps, then the replay loops
 constexpr double kWarmupS = 3.0;    // after every tool tracks
@@ -65,36 +62,27 @@ fs::path DataDir() {
          ("clips-" + std::to_string(kClipFrames));
 }
 
-pid_t Spawn(const std::vector<std::string>& args, const std::string& log) {
-  std::vector<char*> argv;
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-  posix_spawn_file_actions_adddup2(&fa, 1, 2);
-  pid_t pid = -1;
-  if (posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ) != 0) pid = -1;
-  posix_spawn_file_actions_destroy(&fa);
-  return pid;
+// A child whose stdout and stderr are appended to `log` (the clips' renders
+// share one); it inherits this process's environment (CYCLONEDDS_URI:
+// loopback, set in main) and is stopped and reaped when the handle goes.
+ChildProcess Spawn(const std::vector<std::string>& args, const std::string& log) {
+  ChildProcess child;
+  child.Start(args, {}, log, ChildProcess::LogMode::kAppend);
+  return child;
 }
 
-bool Wait(pid_t pid) {
-  int status = 0;
-  return pid > 0 && waitpid(pid, &status, 0) == pid && WIFEXITED(status) &&
-         WEXITSTATUS(status) == 0;
+// True if the child exits with status 0 within `timeout_s` (else it is killed).
+bool Succeeds(ChildProcess& child, double timeout_s) {
+  const std::optional<int> status = child.Wait(timeout_s);
+  if (!status) child.Stop();
+  return status && *status == 0;
 }
 
-void Stop(pid_t pid) {
-  if (pid <= 0) return;
-  kill(pid, SIGTERM);
-  for (int i = 0; i < 1000; ++i) {
-    if (waitpid(pid, nullptr, WNOHANG) == pid) return;
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  kill(pid, SIGKILL);
-  waitpid(pid, nullptr, 0);
-}
+// Rendering one 60-frame clip takes about a minute of CPU; a loaded machine
+// may take several. Far beyond that, something hangs.
+constexpr double kRenderTimeoutS = 900.0;
+// kerfd may take long to stop while a preload is still decoding.
+constexpr double kStopGraceS = 10.0;
 
 bool ClipRendered(const fs::path& clip) {
   std::error_code ec;
@@ -113,15 +101,15 @@ bool PrepareData(std::string* error) {
   if (fs::exists(dir / "ready")) return true;
   fs::create_directories(dir);
   const std::string log = (dir / "prepare.log").string();
-  std::vector<pid_t> running;
+  std::vector<ChildProcess> running;
   for (const char* clip : kClips) {
     if (ClipRendered(dir / clip)) continue;  // an interrupted preparation resumes
     running.push_back(Spawn({"/usr/bin/nice", KERF_BENCH_KERF, "synth", "--builtin", clip, "-o",
                              (dir / clip).string(), "--max-frames", std::to_string(kClipFrames)},
                             log));
     if (running.size() == 2) {
-      for (pid_t p : running) {
-        if (!Wait(p)) {
+      for (ChildProcess& p : running) {
+        if (!Succeeds(p, kRenderTimeoutS)) {
           *error = "kerf synth failed (see " + log + ")";
           return false;
         }
@@ -129,8 +117,8 @@ bool PrepareData(std::string* error) {
       running.clear();
     }
   }
-  for (pid_t p : running) {
-    if (!Wait(p)) {
+  for (ChildProcess& p : running) {
+    if (!Succeeds(p, kRenderTimeoutS)) {
       *error = "kerf synth failed (see " + log + ")";
       return false;
     }
@@ -161,7 +149,7 @@ bool PrepareData(std::string* error) {
   return true;
 }
 
-pid_t StartKerfd(int domain, int tools) {
+ChildProcess StartKerfd(int domain, int tools) {
   const fs::path dir = DataDir();
   const fs::path cfg = dir / ("kerfd-" + std::to_string(tools) + ".yaml");
   std::ofstream out(cfg);
@@ -218,12 +206,12 @@ void BM_ImagePipelineEndToEnd(benchmark::State& state) {
   }
   for (auto _ : state) {
     const int domain = 80 + tools;
-    const pid_t kerfd = StartKerfd(domain, tools);
+    ChildProcess kerfd = StartKerfd(domain, tools);
     kerf::ClientOptions o;
     o.domain_id = domain;
     auto c = kerf::Client::Create(o, &error);
     if (!c || !c->WaitForServer(30.0)) {
-      Stop(kerfd);
+      kerfd.Stop(kStopGraceS);
       state.SkipWithError("kerfd did not come up (see kerfd.log in the data folder)");
       return;
     }
@@ -239,7 +227,7 @@ void BM_ImagePipelineEndToEnd(benchmark::State& state) {
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
     if (!all) {
-      Stop(kerfd);
+      kerfd.Stop(kStopGraceS);
       state.SkipWithError("not every tool tracked within 60 s");
       return;
     }
@@ -250,7 +238,7 @@ void BM_ImagePipelineEndToEnd(benchmark::State& state) {
     std::map<std::string, uint64_t> last_seq;
     int64_t gaps = 0, ok = 0, total = 0;
     const auto counts0 = Counts(*c);
-    const double cpu0 = CpuSeconds(kerfd);
+    const double cpu0 = CpuSeconds(kerfd.pid());
     const auto w0 = std::chrono::steady_clock::now();
     const int id = c->OnPose("", [&](const ToolPose& p) {
       std::lock_guard<std::mutex> lock(m);
@@ -267,11 +255,11 @@ void BM_ImagePipelineEndToEnd(benchmark::State& state) {
     c->RemoveCallback(id);
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
-    const double cpu = CpuSeconds(kerfd) - cpu0;
+    const double cpu = CpuSeconds(kerfd.pid()) - cpu0;
     // The status is published once a second: wait for one that covers the window.
     std::this_thread::sleep_for(std::chrono::milliseconds(1200));
     const auto counts1 = Counts(*c);
-    Stop(kerfd);
+    kerfd.Stop(kStopGraceS);
 
     std::lock_guard<std::mutex> lock(m);
     std::vector<double> all_ms;

@@ -7,10 +7,6 @@
 //   BM_ServerMemory         kerfd RSS with 4 tools and 50 beams in the store
 // Figures are counters (milliseconds / microseconds / MB), one iteration each.
 #include <benchmark/benchmark.h>
-#include <fcntl.h>
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -28,13 +24,13 @@
 #include <vector>
 
 #include "client-sdk/client.h"
-
-extern char** environ;
+#include "tools/testing/child_process.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 using kerf::client::ToolPose;
+using kerf::testing::ChildProcess;
 
 const std::string kLoopback = std::string(KERF_SOURCE_DIR) + "/deploy/cyclonedds-loopback.xml";
 
@@ -47,29 +43,13 @@ fs::path WorkDir() {
   return dir;
 }
 
-pid_t Spawn(const std::vector<std::string>& args, const std::string& log) {
-  std::vector<char*> argv;
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&fa, 1, 2);
-  pid_t pid = -1;
-  if (posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ) != 0) pid = -1;
-  posix_spawn_file_actions_destroy(&fa);
-  return pid;
-}
-
-void Stop(pid_t pid) {
-  if (pid <= 0) return;
-  kill(pid, SIGTERM);
-  for (int i = 0; i < 500; ++i) {
-    if (waitpid(pid, nullptr, WNOHANG) == pid) return;
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  kill(pid, SIGKILL);
-  waitpid(pid, nullptr, 0);
+// A child whose stdout and stderr go to `log`; it inherits this process's
+// environment (CYCLONEDDS_URI: loopback, set in main) and is stopped and
+// reaped when the handle goes out of scope.
+ChildProcess Spawn(const std::vector<std::string>& args, const std::string& log) {
+  ChildProcess child;
+  child.Start(args, {}, log);
+  return child;
 }
 
 double Quantile(std::vector<double> v, double q) {
@@ -80,7 +60,7 @@ double Quantile(std::vector<double> v, double q) {
 
 // A kerfd with `tools` orbit tools at `fps` (all tracking beam "bench" from
 // the store) and the given store folder.
-pid_t StartKerfd(int domain, int tools, double fps, const fs::path& store) {
+ChildProcess StartKerfd(int domain, int tools, double fps, const fs::path& store) {
   const fs::path cfg = WorkDir() / ("kerfd-" + std::to_string(domain) + ".yaml");
   std::ofstream out(cfg);
   out << "log_level: warning\ndds: {domain: " << domain << ", config: '" << kLoopback << "'}\n"
@@ -137,11 +117,12 @@ std::unique_ptr<kerf::Client> Connect(int domain) {
 void BM_DdsperfRoundTrip(benchmark::State& state) {
   for (auto _ : state) {
     const std::string log = (WorkDir() / "ping.log").string();
-    pid_t pong =
+    ChildProcess pong =
         Spawn({"/usr/bin/ddsperf", "-D4", "-i", "90", "pong"}, (WorkDir() / "pong.log").string());
-    pid_t ping = Spawn({"/usr/bin/ddsperf", "-D4", "-i", "90", "ping"}, log);
-    waitpid(ping, nullptr, 0);
-    Stop(pong);
+    ChildProcess ping = Spawn({"/usr/bin/ddsperf", "-D4", "-i", "90", "ping"}, log);
+    // -D4: ping ends by itself after 4 s; a hung one is stopped below.
+    if (!ping.Wait(60.0)) ping.Stop();
+    pong.Stop();
     // Last "... 50% X us 90% Y us 99% Z us" line of ping's output.
     std::ifstream in(log);
     std::string line, last;
@@ -186,16 +167,16 @@ std::map<std::string, std::vector<double>> Collect(kerf::Client& c, double secon
 void BM_PosePublishToCallback(benchmark::State& state) {
   for (auto _ : state) {
     const fs::path store = MakeStore("store-small", 1, 4);
-    pid_t kerfd = StartKerfd(91, 1, 200.0, store);
+    ChildProcess kerfd = StartKerfd(91, 1, 200.0, store);
     auto c = Connect(91);
     if (!c) {
-      Stop(kerfd);
+      kerfd.Stop();
       state.SkipWithError("no kerfd");
       return;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
     auto lat = Collect(*c, 5.0, false, nullptr);
-    Stop(kerfd);
+    kerfd.Stop();
     const auto& v = lat["tool0"];
     state.counters["samples"] = v.size();
     state.counters["p50_us"] = Quantile(v, 0.5) * 1e3;
@@ -216,10 +197,10 @@ void BM_EndToEnd(benchmark::State& state) {
   const int tools = static_cast<int>(state.range(0));
   for (auto _ : state) {
     const fs::path store = MakeStore("store-small", 1, 4);
-    pid_t kerfd = StartKerfd(92 + tools, tools, 30.0, store);
+    ChildProcess kerfd = StartKerfd(92 + tools, tools, 30.0, store);
     auto c = Connect(92 + tools);
     if (!c) {
-      Stop(kerfd);
+      kerfd.Stop();
       state.SkipWithError("no kerfd");
       return;
     }
@@ -230,7 +211,7 @@ void BM_EndToEnd(benchmark::State& state) {
     if (auto st = c->Status()) {
       for (const auto& t : st->tools) dropped += t.frames_dropped;
     }
-    Stop(kerfd);
+    kerfd.Stop();
     std::vector<double> all;
     int64_t gap_total = 0;
     for (auto& [id, v] : lat) all.insert(all.end(), v.begin(), v.end());
@@ -249,7 +230,7 @@ void BM_MeshLateJoiner(benchmark::State& state) {
     // 375 x 375 quads: 141,376 vertices and 281,250 triangles, 5.07 MB on
     // the wire (float vertices, uint32 indices).
     const fs::path store = MakeStore("store-5mb", 1, 375);
-    pid_t kerfd = StartKerfd(97, 1, 30.0, store);
+    ChildProcess kerfd = StartKerfd(97, 1, 30.0, store);
     std::this_thread::sleep_for(std::chrono::seconds(2));  // server up and publishing first
     const auto t0 = std::chrono::steady_clock::now();
     kerf::ClientOptions o;
@@ -267,7 +248,7 @@ void BM_MeshLateJoiner(benchmark::State& state) {
       std::this_thread::sleep_for(std::chrono::milliseconds(1));
     }
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    Stop(kerfd);
+    kerfd.Stop();
     if (!got) {
       state.SkipWithError("mesh did not arrive within 20 s");
       return;
@@ -291,15 +272,15 @@ void BM_ServerMemory(benchmark::State& state) {
   for (auto _ : state) {
     // 50 beams of 60 x 60 quads (about 87 KB of mesh each on the wire).
     const fs::path store = MakeStore("store-50", 50, 60);
-    pid_t kerfd = StartKerfd(98, 4, 30.0, store);
+    ChildProcess kerfd = StartKerfd(98, 4, 30.0, store);
     auto c = Connect(98);
     std::this_thread::sleep_for(std::chrono::seconds(4));
-    const double rss = RssMb(kerfd);
+    const double rss = RssMb(kerfd.pid());
     uint32_t beams = 0;
     if (c) {
       if (auto st = c->Status()) beams = st->num_beams;
     }
-    Stop(kerfd);
+    kerfd.Stop();
     state.counters["rss_MB"] = rss;
     state.counters["beams"] = beams;
     state.SetIterationTime(4.0);
