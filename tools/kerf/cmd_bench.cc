@@ -93,6 +93,25 @@ Status LoadFrames(const std::string& input, int max_frames, std::vector<Frame>* 
   return Status::Ok();
 }
 
+// The options every `kerf bench` command has: where the frames come from, how
+// many to time, the STag codebook and the JSON output. Declared once so the
+// commands cannot drift apart.
+struct FrameOptions {
+  std::string input, codebook, json_path;
+  int max_frames = 0;  // the command's default, set before AddFrameOptions
+};
+
+void AddFrameOptions(CLI::App& app, FrameOptions* o) {
+  app.add_option("--input", o->input,
+                 "frames: image folder, video file, v4l2:/dev/videoN, synthetic:builtin:NAME")
+      ->required();
+  app.add_option("--frames", o->max_frames, "frames to load and time")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_option("--stag-codebook", o->codebook, "STag codebook file or folder");
+  app.add_option("--json", o->json_path, "also write the figures as JSON");
+}
+
 Status WriteJson(const std::string& path, const nlohmann::json& j) {
   if (path.empty()) return Status::Ok();
   return WriteFileAtomically(path, j.dump(2) + "\n");
@@ -116,23 +135,16 @@ int RunBenchDetect(int argc, char** argv) {
       "Time marker detection per frame on your frames: full frame, and ROI mode (search only "
       "around the previous frame's markers, as the tracker does).",
       "kerf bench detect"};
-  std::string input, json_path, codebook;
+  FrameOptions io;
+  io.max_frames = 100;
   std::vector<std::string> families = {"stag-hd11"};
-  int max_frames = 100;
   double roi_margin = 0.3;
-  app.add_option("--input", input,
-                 "frames: image folder, video file, v4l2:/dev/videoN, synthetic:builtin:NAME")
-      ->required();
+  AddFrameOptions(app, &io);
   app.add_option("--family", families, "marker families to time (repeat; the first leads)")
       ->capture_default_str();
-  app.add_option("--frames", max_frames, "frames to load and time")
-      ->capture_default_str()
-      ->check(CLI::PositiveNumber);
   app.add_option("--roi-margin", roi_margin, "ROI growth around each previous quad (x its side)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
-  app.add_option("--stag-codebook", codebook, "STag codebook file or folder");
-  app.add_option("--json", json_path, "also write the figures as JSON");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -143,7 +155,7 @@ int RunBenchDetect(int argc, char** argv) {
   for (const std::string& family : families) {
     MarkerDetectorOptions options;
     options.family = family;
-    options.stag_codebook_path = codebook;
+    options.stag_codebook_path = io.codebook;
     std::unique_ptr<MarkerDetector> detector;
     if (Status s = CreateMarkerDetector(options, &detector); !s.ok()) {
       std::fprintf(stderr, "kerf bench detect: --family %s: %s\n", family.c_str(),
@@ -153,13 +165,13 @@ int RunBenchDetect(int argc, char** argv) {
     detectors.push_back(std::move(detector));
   }
   std::vector<Frame> frames;
-  if (Status s = LoadFrames(input, max_frames, &frames); !s.ok()) {
+  if (Status s = LoadFrames(io.input, io.max_frames, &frames); !s.ok()) {
     std::fprintf(stderr, "kerf bench detect: %s\n", s.message().c_str());
     return 1;
   }
-  nlohmann::json out = {{"input", input}, {"frames", frames.size()}, {"families", {}}};
+  nlohmann::json out = {{"input", io.input}, {"frames", frames.size()}, {"families", {}}};
   std::printf("\n%zu frames of %dx%d from %s\n\n", frames.size(), frames[0].image.cols,
-              frames[0].image.rows, input.c_str());
+              frames[0].image.rows, io.input.c_str());
   PrintHeader("tags");
   for (size_t f = 0; f < families.size(); ++f) {
     const std::string& family = families[f];
@@ -198,7 +210,7 @@ int RunBenchDetect(int argc, char** argv) {
         {"tags_per_frame_full", found_full / n},
         {"tags_per_frame_roi", roi.cpu_ms.empty() ? 0.0 : found_roi / double(roi.cpu_ms.size())}};
   }
-  if (Status s = WriteJson(json_path, out); !s.ok()) {
+  if (Status s = WriteJson(io.json_path, out); !s.ok()) {
     std::fprintf(stderr, "kerf bench detect: %s\n", s.message().c_str());
     return 1;
   }
@@ -210,24 +222,18 @@ int RunBenchTrack(int argc, char** argv) {
       "Time tracking (detection + pose) per frame against a stored beam map on your frames, and "
       "say how many cameras at a given rate one core sustains.",
       "kerf bench track"};
-  std::string map_path, input, calib_path, json_path, codebook;
-  int max_frames = 150;
+  std::string map_path, calib_path;
+  FrameOptions io;
+  io.max_frames = 150;
   double fps = 30.0;
   bool no_roi = false;
   app.add_option("--map", map_path, "beam map (.kmap)")->required();
-  app.add_option("--input", input,
-                 "frames: image folder, video file, v4l2:/dev/videoN, synthetic:builtin:NAME")
-      ->required();
   app.add_option("--calib", calib_path, "camera calibration (OpenCV YAML)")->required();
-  app.add_option("--frames", max_frames, "frames to load and time")
-      ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+  AddFrameOptions(app, &io);
   app.add_option("--fps", fps, "camera rate for the cameras-per-core estimate and timestamps")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   app.add_flag("--no-roi", no_roi, "detect over the full frame every frame");
-  app.add_option("--stag-codebook", codebook, "STag codebook file or folder");
-  app.add_option("--json", json_path, "also write the figures as JSON");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -242,16 +248,16 @@ int RunBenchTrack(int argc, char** argv) {
   Camera camera;
   if (Status s = ReadCalibration(calib_path, &camera); !s.ok()) return fail(s);
   std::vector<Frame> frames;
-  if (Status s = LoadFrames(input, max_frames, &frames); !s.ok()) return fail(s);
+  if (Status s = LoadFrames(io.input, io.max_frames, &frames); !s.ok()) return fail(s);
   if (frames[0].image.cols != camera.width || frames[0].image.rows != camera.height) {
-    return fail(Status::Error(input + ": frames are " + std::to_string(frames[0].image.cols) + "x" +
-                              std::to_string(frames[0].image.rows) + " but " + calib_path +
+    return fail(Status::Error(io.input + ": frames are " + std::to_string(frames[0].image.cols) +
+                              "x" + std::to_string(frames[0].image.rows) + " but " + calib_path +
                               " is for " + std::to_string(camera.width) + "x" +
                               std::to_string(camera.height)));
   }
   MarkerDetectorOptions detector_options;
   detector_options.family = map->family;
-  detector_options.stag_codebook_path = codebook;
+  detector_options.stag_codebook_path = io.codebook;
   std::unique_ptr<MarkerDetector> detector;
   if (Status s = CreateMarkerDetector(detector_options, &detector); !s.ok()) {
     return fail(s.WithContext("marker family '" + map->family + "' of " + map_path));
@@ -278,7 +284,7 @@ int RunBenchTrack(int argc, char** argv) {
   // A camera at `fps` needs fps * mean CPU ms per second of one core.
   const double cameras_per_core = cpu.mean > 0 ? 1000.0 / (fps * cpu.mean) : 0.0;
   std::printf("\n%zu frames of %dx%d from %s, map %s (%zu markers), %s\n\n", frames.size(),
-              camera.width, camera.height, input.c_str(), map_path.c_str(), map->markers.size(),
+              camera.width, camera.height, io.input.c_str(), map_path.c_str(), map->markers.size(),
               no_roi ? "full-frame detection" : "ROI tracking");
   PrintHeader("track%");
   PrintRow("detection + pose", total, 100.0 * tracked / frames.size());
@@ -286,7 +292,7 @@ int RunBenchTrack(int argc, char** argv) {
       "\ndetection p50 %.2f ms, pose p50 %.2f ms (wall); one core sustains ~%.1f cameras "
       "at %.0f fps (from the mean CPU time; a live run also pays capture and DDS)\n",
       Percentile(detect_ms, 0.5), Percentile(pose_ms, 0.5), cameras_per_core, fps);
-  const nlohmann::json out = {{"input", input},
+  const nlohmann::json out = {{"input", io.input},
                               {"map", map_path},
                               {"frames", frames.size()},
                               {"roi", !no_roi},
@@ -296,7 +302,7 @@ int RunBenchTrack(int argc, char** argv) {
                               {"pose_wall_ms", SummaryJson(pose_ms)},
                               {"cameras_per_core_at_fps", cameras_per_core},
                               {"fps", fps}};
-  if (Status s = WriteJson(json_path, out); !s.ok()) return fail(s);
+  if (Status s = WriteJson(io.json_path, out); !s.ok()) return fail(s);
   return 0;
 }
 
