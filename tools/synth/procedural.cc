@@ -96,8 +96,65 @@ WoodTexture::WoodTexture(const Eigen::Vector3d& beam_size, uint64_t seed) : leng
     wander_z_[i] =
         static_cast<float>(0.006 * std::sin(1.3 * x + p2) + 0.002 * std::sin(5.3 * x + p1));
   }
+  // Years: ring widths 0.5-1.7 x the mean, latewood contrast 0.5-1.3 x.
+  {
+    const double r_max = radius + beam_size.tail<2>().norm() + 0.05;
+    const int n = static_cast<int>(r_max / 1e-4) + 2;
+    ring_phase_.resize(n);
+    ring_contrast_.resize(n);
+    double year_start = 0.0, width = ring_spacing_ * (0.5 + 1.2 * u(rng)), contrast = 1.0;
+    int year = 0;
+    for (int i = 0; i < n; ++i) {
+      const double r = i * 1e-4;
+      while (r >= year_start + width) {
+        year_start += width;
+        ++year;
+        width = ring_spacing_ * (0.5 + 1.2 * u(rng));
+        contrast = 0.5 + 0.8 * u(rng);
+      }
+      ring_phase_[i] = static_cast<float>(year + (r - year_start) / width);
+      ring_contrast_[i] = static_cast<float>(contrast);
+    }
+  }
+  waves_ = ValueNoise(1024, 64, 48, 3, seed + 102);
   // Streaks: fine along x (long, thin), coarse across.
   streaks_ = ValueNoise(512, 256, 8, 4, seed + 101);
+  stains_ = ValueNoise(256, 64, 4, 3, seed + 103);
+  seed_ = seed;
+  saw_period_ = 0.003 + 0.002 * u(rng);
+  saw_phase_ = u(rng);
+
+  // Knots: branch stubs from the pith aimed through the section (those that
+  // miss it are invisible), 4-6 per metre, 5-18 mm across where they surface.
+  pith_distance_ = radius;
+  const int n_knots = static_cast<int>(std::ceil(length_ * (4 + 2 * u(rng))));
+  for (int i = 0; i < n_knots; ++i) {
+    Knot k;
+    const double x0 = (u(rng) - 0.5) * length_;
+    k.origin = Eigen::Vector3d(x0, pith_y_, pith_z_);
+    const Eigen::Vector3d target(x0, (u(rng) - 0.5) * beam_size.y(),
+                                 (u(rng) - 0.5) * beam_size.z());
+    Eigen::Vector3d dir = target - k.origin;
+    if (dir.norm() < 0.02)
+      dir = Eigen::Vector3d(0, std::cos(6.28 * u(rng)), std::sin(6.28 * u(rng)));
+    dir.normalize();
+    dir.x() = 0.3 * (u(rng) - 0.5);  // branches leave the stem at a slant
+    k.dir = dir.normalized();
+    k.radius = 0.0025 + 0.0065 * u(rng);
+    k.darkness = 0.35 + 0.25 * u(rng);
+    knots_.push_back(k);
+  }
+  const int buckets = static_cast<int>(std::ceil(length_ / 0.05)) + 1;
+  knot_bucket_.resize(buckets);
+  const double reach = pith_distance_ + beam_size.tail<2>().norm();
+  for (size_t i = 0; i < knots_.size(); ++i) {
+    const Knot& k = knots_[i];
+    const double spread = std::abs(k.dir.x()) * reach + 4 * k.radius * (1 + reach / pith_distance_);
+    const int b0 = std::max(0, static_cast<int>((k.origin.x() - spread + length_ / 2) / 0.05));
+    const int b1 =
+        std::min(buckets - 1, static_cast<int>((k.origin.x() + spread + length_ / 2) / 0.05));
+    for (int b = b0; b <= b1; ++b) knot_bucket_[b].push_back(static_cast<int>(i));
+  }
 }
 
 float WoodTexture::Albedo(const Eigen::Vector3d& p) const {
@@ -105,16 +162,79 @@ float WoodTexture::Albedo(const Eigen::Vector3d& p) const {
   const int k = static_cast<int>(xi);
   const double dy = p.y() - pith_y_ - wander_y_[k];
   const double dz = p.z() - pith_z_ - wander_z_[k];
-  const double r = std::sqrt(dy * dy + dz * dz);
-  const double phase = r / ring_spacing_;
-  const float ring = ring_lut_[static_cast<int>((phase - std::floor(phase)) * 255.999)];
+  double r = std::sqrt(dy * dy + dz * dz);
+
+  // Knots: inside, the branch's own dark wood and rings; around, the stem's
+  // rings bulge (the growth rings flow around a branch).
+  double knot_factor = 1.0;
+  const int bucket = std::clamp(static_cast<int>((p.x() + length_ / 2) / 0.05), 0,
+                                static_cast<int>(knot_bucket_.size()) - 1);
+  for (int i : knot_bucket_[bucket]) {
+    const Knot& kn = knots_[i];
+    const Eigen::Vector3d v = p - kn.origin;
+    const double along = v.dot(kn.dir);
+    if (along <= 0) continue;
+    const double d = (v - along * kn.dir).norm();
+    const double kr = kn.radius * (0.3 + 0.7 * along / pith_distance_);  // a cone from the pith
+    if (d < kr) {
+      const double q = d / kr;
+      const double rings = 0.5 + 0.5 * std::cos(2 * M_PI * d / 0.0012);
+      const double rim = std::exp(-std::pow((q - 0.93) / 0.05, 2));  // the dark bark line
+      knot_factor = std::min(knot_factor, (1.0 - kn.darkness) * (0.85 + 0.15 * rings) *
+                                              (1.0 - 0.5 * rim) * (0.8 + 0.2 * q));
+    } else if (d < 4 * kr) {
+      r += 0.8 * kr * std::exp(-std::pow(d / kr - 1.0, 2));
+      knot_factor = std::min(knot_factor, 1.0 - 0.12 * std::exp(-2.0 * (d / kr - 1.0)));
+    }
+  }
+
   // Streak lookup: long along x, indexed across by the angle around the pith.
   const double ang = FastAtan2(dz, dy) / (2 * M_PI) + 0.5;
   const double along = (p.x() + length_ / 2) / 2.0;  // the streak texture spans 2 m along x
   const int sc = static_cast<int>((along - std::floor(along)) * 511.999);
   const int sr = static_cast<int>(ang * 255.999);
+  // Rings wobble by up to ~1 mm over a few cm (real stems are not cylinders).
+  r += 0.002 * (waves_.at<float>(sr / 4, (sc * 2) % 1024) - 0.5);
+  const int ri = std::clamp(static_cast<int>(r * 1e4), 0, static_cast<int>(ring_phase_.size()) - 1);
+  const double phase = ring_phase_[ri];
+  const float late = 1.0f - ring_lut_[static_cast<int>((phase - std::floor(phase)) * 255.999)];
+  const float ring = 1.0f - late * ring_contrast_[ri];
   const float streak = streaks_.at<float>(sr, sc);
-  return static_cast<float>(base_ * ring * (0.85 + 0.3 * streak));
+  const float stain = stains_.at<float>(sr / 4, sc / 2);
+
+  // Flecks (resin, pores, dirt): at most one ellipsoid per 8 x 4 x 4 mm
+  // cell, long along the grain, soft-edged (no sub-pixel aliasing at 0.5 mm
+  // per pixel).
+  double fleck = 1.0;
+  {
+    constexpr double cx = 0.008, cyz = 0.004;
+    const int64_t ix = static_cast<int64_t>(std::floor(p.x() / cx));
+    const int64_t iy = static_cast<int64_t>(std::floor(p.y() / cyz));
+    const int64_t iz = static_cast<int64_t>(std::floor(p.z() / cyz));
+    const uint64_t h = Hash(Hash(static_cast<uint64_t>(ix) * 0x9E3779B97F4A7C15ULL ^
+                                 static_cast<uint64_t>(iy) * 0xC2B2AE3D27D4EB4FULL) ^
+                            static_cast<uint64_t>(iz) * 0x165667B19E3779F9ULL ^ seed_);
+    auto unit = [&](int k) { return static_cast<double>((h >> (8 * k)) & 0xFF) / 255.0; };
+    if (unit(0) < 0.09) {
+      const double rx = 0.0010 + 0.0025 * unit(1), ryz = 0.0004 + 0.0008 * unit(2);
+      const double ox = ix * cx + rx + (cx - 2 * rx) * unit(3);
+      const double oy = iy * cyz + ryz + (cyz - 2 * ryz) * unit(4);
+      const double oz = iz * cyz + ryz + (cyz - 2 * ryz) * unit(5);
+      const double q = std::pow((p.x() - ox) / rx, 2) + std::pow((p.y() - oy) / ryz, 2) +
+                       std::pow((p.z() - oz) / ryz, 2);
+      if (q < 1.0) {
+        const double strength = unit(6) < 0.15 ? -0.15 : 0.15 + 0.3 * unit(7);  // resin is light
+        fleck = 1.0 - strength * Smooth(std::min(1.0, 2.0 * (1.0 - q)));
+      }
+    }
+  }
+  // Saw marks: faint bands across the grain, slightly slanted, fading in
+  // and out with the stains.
+  const double saw_phase = (p.x() + 0.08 * (p.y() + p.z())) / saw_period_ + saw_phase_;
+  const double saw = 0.05 * (stain - 0.2) * std::sin(2 * M_PI * saw_phase);
+
+  return static_cast<float>(base_ * ring * (0.85 + 0.3 * streak) * (0.9 + 0.2 * stain) *
+                            knot_factor * fleck * (1.0 + saw));
 }
 
 cv::Mat MakeFloorTexture(uint64_t seed) {
