@@ -19,6 +19,7 @@
 //                  [--save-crop PNG] [--map-out PREFIX]
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -77,15 +78,46 @@ struct Result {
   double add_frame_ms = 0, finish_s = 0;
 };
 
+bool g_verbose = false;
+KeypointOptions g_keypoints;  // --kp NAME=VALUE overrides
+
 Result RunMapping(const Camera& camera, const Frames& frames, bool keypoints) {
   SegmentedMapBuilderOptions options;
+  options.builder.keypoints = g_keypoints;
   options.builder.keypoints.enabled = keypoints;
   SegmentedMapBuilder mapper(camera, options);
   Result r;
   const double t0 = ThreadCpuSeconds();
   for (size_t f = 0; f < frames.index.size(); ++f) {
-    mapper.AddFrame(frames.index[f], frames.timestamp[f], frames.observations[f],
-                    keypoints ? frames.images[f] : cv::Mat());
+    const MappingFrameResult fr =
+        mapper.AddFrame(frames.index[f], frames.timestamp[f], frames.observations[f],
+                        keypoints ? frames.images[f] : cv::Mat());
+    if (g_verbose) {
+      // Relative motion since the previous frame, estimated vs true.
+      static Rigid3d last_est = Rigid3d::Identity();
+      static bool have_last = false;
+      double dt_est = 0, dt_gt = 0, dr_gt = 0, err = 0;
+      if (f > 0) {
+        const Rigid3d gt_rel = frames.T_beam_camera[f - 1].inverse() * frames.T_beam_camera[f];
+        dt_gt = gt_rel.translation().norm();
+        dr_gt = Eigen::AngleAxisd(gt_rel.linear()).angle() * 180 / M_PI;
+        if (fr.tracked && have_last) {
+          const Rigid3d est_rel = last_est.inverse() * fr.T_beam_camera;
+          dt_est = est_rel.translation().norm();
+          err = (est_rel.translation() - gt_rel.translation()).norm();
+        }
+      }
+      have_last = fr.tracked;
+      last_est = fr.T_beam_camera;
+      std::fprintf(stderr,
+                   "frame %d x %.2f: tracked %d kf %d markers %d keypoints %d | step gt %.1f mm "
+                   "%.2f deg, est %.1f mm, err %.2f mm (%.4f %.4f %.4f) %s\n",
+                   frames.index[f], frames.T_beam_camera[f].translation().x(), fr.tracked,
+                   fr.keyframe, fr.markers_used, fr.keypoints_used, dt_gt * 1e3, dr_gt,
+                   dt_est * 1e3, err * 1e3, fr.T_beam_camera.translation().x(),
+                   fr.T_beam_camera.translation().y(), fr.T_beam_camera.translation().z(),
+                   fr.note.c_str());
+    }
   }
   const double t1 = ThreadCpuSeconds();
   r.add_frame_ms = 1e3 * (t1 - t0) / double(frames.index.size());
@@ -133,6 +165,30 @@ void Report(const char* label, const Result& r, const Frames& frames,
     if (lo && hi && Centre(*truth[lo->id]).x() < 0 && Centre(*truth[hi->id]).x() > 0) {
       length_error = (Centre(*hi) - Centre(*lo)).norm() -
                      (Centre(*truth[hi->id]) - Centre(*truth[lo->id])).norm();
+    }
+  }
+  if (g_verbose && all_ok) {
+    // Keypoints against the beam's box: distance to the nearest face.
+    std::vector<double> d, signed_d;
+    for (const Keypoint& k : r.map.keypoints) {
+      const Eigen::Vector3d p = all.T_truth_map * k.position_beam;
+      const Eigen::Vector3d q = p.cwiseAbs() - Eigen::Vector3d(1.5, 0.07, 0.07);
+      const double sd = q.maxCoeff() < 0 ? q.maxCoeff() : q.cwiseMax(0.0).norm();
+      signed_d.push_back(sd);
+      d.push_back(std::abs(sd));
+    }
+    std::sort(signed_d.begin(), signed_d.end());
+    if (!d.empty())
+      std::fprintf(stderr, "signed distance (outside +): median %.2f mm\n",
+                   1e3 * signed_d[d.size() / 2]);
+    std::sort(d.begin(), d.end());
+    if (!d.empty()) {
+      std::fprintf(stderr,
+                   "keypoints: %zu, distance to the beam surface: median %.2f mm, 90%% %.2f mm, "
+                   "within 1 mm %.0f%%\n",
+                   d.size(), 1e3 * d[d.size() / 2], 1e3 * d[d.size() * 9 / 10],
+                   100.0 * double(std::lower_bound(d.begin(), d.end(), 1e-3) - d.begin()) /
+                       double(d.size()));
     }
   }
   std::vector<StampedPose> est, gt;
@@ -225,7 +281,37 @@ int Main(int argc, char** argv) {
       keypoints = next();
     else if (a == "--probe-only")
       probe_only = true;
-    else if (a == "--save-crop")
+    else if (a == "--verbose")
+      g_verbose = true;
+    else if (a == "--kp") {
+      const std::string kv = next();
+      const size_t eq = kv.find('=');
+      const std::string k = kv.substr(0, eq);
+      const double v = eq == std::string::npos ? 0.0 : std::stod(kv.substr(eq + 1));
+      KeypointOptions& o = g_keypoints;
+      if (k == "min_parallax_deg")
+        o.min_parallax_deg = v;
+      else if (k == "triangulation_neighbours")
+        o.triangulation_neighbours = int(v);
+      else if (k == "orb_features")
+        o.orb_features = int(v);
+      else if (k == "orb_fast_threshold")
+        o.orb_fast_threshold = int(v);
+      else if (k == "search_radius_px")
+        o.search_radius_px = v;
+      else if (k == "keyframe_translation_m")
+        o.keyframe_translation_m = v;
+      else if (k == "keyframe_angle_deg")
+        o.keyframe_angle_deg = v;
+      else if (k == "min_tracking_inliers")
+        o.min_tracking_inliers = int(v);
+      else if (k == "tau_m")
+        o.tau_m = v;
+      else {
+        std::fprintf(stderr, "--kp: unknown %s\n", k.c_str());
+        return 2;
+      }
+    } else if (a == "--save-crop")
       crop_png = next();
     else if (a == "--map-out")
       map_out = next();

@@ -1,5 +1,6 @@
 #include "server/slam/keypoint_map.h"
 
+#include <Eigen/Cholesky>
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
@@ -240,17 +241,49 @@ bool KeypointMap::Track(const KeypointFeatures& features, const Rigid3d& prior,
     }
     return in;
   };
+  // Weighted Gauss-Newton on the normalised reprojection errors: ORB
+  // positions are good to ~1 px x 1.2^octave, marker corners to ~0.1-0.2 px,
+  // so one marker's corners must count for more than a few dozen keypoints
+  // (with equal weights the keypoints' noise moves a pose that two markers
+  // fix well by millimetres along the weakly constrained direction).
+  std::vector<double> weight(object.size());
+  for (size_t m = 0; m < object.size(); ++m) {
+    weight[m] = int(m) < n_landmark ? 1.0 / OctaveScale(features.octaves[matches[m].second],
+                                                        options_.orb_scale_factor)
+                                    : 1.0 / options_.marker_corner_sigma_px;
+  }
   auto refine = [&](const Rigid3d& T_cb, const std::vector<int>& in) {
-    std::vector<cv::Point3d> o;
-    std::vector<cv::Point2d> i;
-    for (int m : in) {
-      o.push_back(object[m]);
-      i.push_back(image[m]);
+    Rigid3d T_cur = T_cb;
+    const double huber = 2.0 / camera_.fx();
+    for (int it = 0; it < 8; ++it) {
+      Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
+      Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
+      for (int m : in) {
+        const Eigen::Vector3d pc = T_cur * Eigen::Vector3d(object[m].x, object[m].y, object[m].z);
+        if (pc.z() < 1e-3) continue;
+        const Eigen::Vector2d r = pc.hnormalized() - Eigen::Vector2d(image[m].x, image[m].y);
+        Eigen::Matrix<double, 2, 3> Jp;
+        Jp << 1 / pc.z(), 0, -pc.x() / (pc.z() * pc.z()), 0, 1 / pc.z(),
+            -pc.y() / (pc.z() * pc.z());
+        Eigen::Matrix<double, 3, 6> Jx;  // d pc / d (v, w) for pc' = pc + v + w x pc
+        Jx.leftCols<3>().setIdentity();
+        Jx.rightCols<3>() << 0, pc.z(), -pc.y(), -pc.z(), 0, pc.x(), pc.y(), -pc.x(), 0;
+        const Eigen::Matrix<double, 2, 6> J = Jp * Jx;
+        const double e = r.norm() * weight[m];
+        const double hw = e > huber ? huber / e : 1.0;  // Huber on the weighted error
+        const double ww = weight[m] * weight[m] * hw;
+        H += ww * J.transpose() * J;
+        g += ww * J.transpose() * r;
+      }
+      const Eigen::Matrix<double, 6, 1> d = H.ldlt().solve(-g);
+      if (!d.allFinite()) break;
+      Rigid3d D = Rigid3d::Identity();
+      D.linear() = RotationFromAngleAxis(d.tail<3>());
+      D.translation() = d.head<3>();
+      T_cur = D * T_cur;
+      if (d.norm() < 1e-9) break;
     }
-    cv::Mat rvec, tvec;
-    to_cv(T_cb, &rvec, &tvec);
-    cv::solvePnPRefineLM(o, i, K, cv::noArray(), rvec, tvec);
-    return from_cv(rvec, tvec);
+    return T_cur;
   };
   auto landmark_inliers = [&](const std::vector<int>& in) {
     return int(std::count_if(in.begin(), in.end(), [&](int m) { return m < n_landmark; }));
@@ -316,10 +349,22 @@ void KeypointMap::AddKeyframe(int keyframe, const Rigid3d& T_beam_camera, Keypoi
   KeyframeSlot& kf = keyframes_.back();
 
   // Re-observed landmarks.
+  // The tracking inliers, then every other landmark by projection at the
+  // refined pose (more observations per landmark: its position improves with
+  // each, and the keyframe chain is held together by more of them).
   std::vector<std::pair<int, int>> seen;
+  std::vector<int> taken(kf.features.size(), -1);
   if (!tracked.empty() && tracked.size() == kf.features.size()) {
+    std::vector<char> landmark_taken(landmarks_.size(), 0);
     for (size_t i = 0; i < tracked.size(); ++i) {
-      if (tracked[i] >= 0) seen.emplace_back(tracked[i], int(i));
+      if (tracked[i] < 0) continue;
+      seen.emplace_back(tracked[i], int(i));
+      taken[i] = tracked[i];
+      landmark_taken[tracked[i]] = 1;
+    }
+    for (const auto& m :
+         MatchByProjection(kf.features, T_beam_camera, options_.search_radius_px, &taken)) {
+      if (!landmark_taken[m.first]) seen.push_back(m);
     }
   } else {
     seen = MatchByProjection(kf.features, T_beam_camera, options_.search_radius_px, nullptr);
@@ -331,30 +376,37 @@ void KeypointMap::AddKeyframe(int keyframe, const Rigid3d& T_beam_camera, Keypoi
     bool already = false;
     for (const auto& o : lm.observations) already |= o.first == slot;
     if (already) continue;
-    // Guided matches are checked against the pose before being kept.
+    // Guided matches are checked against the pose before being kept: near
+    // the projection (a landmark from two close views may be off by a few
+    // pixels), then re-triangulated from all its views, which must agree.
     Eigen::Vector2d px;
     const Eigen::Vector3d p = T_camera_beam * lm.position;
     if (!camera_.Project(p, &px) ||
         (px - kf.features.pixels[i]).norm() >
-            options_.pnp_threshold_px *
+            2 * options_.pnp_threshold_px *
                 OctaveScale(kf.features.octaves[i], options_.orb_scale_factor)) {
       continue;
     }
     lm.observations.emplace_back(slot, i);
+    if (!RefineLandmark(l)) {
+      lm.observations.pop_back();
+      continue;
+    }
     kf.landmark[i] = l;
-    depths.push_back(p.z());
+    depths.push_back((T_camera_beam * lm.position).z());
   }
   // Background test reference: the markers, else the landmarks it re-found.
   double reference = Median(marker_depths);
   if (!std::isfinite(reference) && depths.size() >= 10) reference = Median(depths);
   if (!std::isfinite(reference)) return;
   const double max_depth = options_.max_depth_factor * reference;
+  const double min_depth = std::max(0.02, reference / (2 * options_.max_depth_factor));
   for (int back = 1; back <= options_.triangulation_neighbours && slot - back >= 0; ++back) {
-    Triangulate(slot, slot - back, max_depth);
+    Triangulate(slot, slot - back, min_depth, max_depth);
   }
 }
 
-void KeypointMap::Triangulate(int slot_new, int slot_old, double max_depth) {
+void KeypointMap::Triangulate(int slot_new, int slot_old, double min_depth, double max_depth) {
   KeyframeSlot& a = keyframes_[slot_new];
   KeyframeSlot& b = keyframes_[slot_old];
   const Rigid3d T_a = a.T_beam_camera.inverse(), T_b = b.T_beam_camera.inverse();
@@ -380,6 +432,12 @@ void KeypointMap::Triangulate(int slot_new, int slot_old, double max_depth) {
     free_b.push_back(int(j));
     lines.push_back(l / n);
   }
+  // The beam lies within [min_depth, max_depth] of a: only the part of the
+  // epipolar line between those depths is searched. Along the grain the
+  // whole line crosses many look-alike features (the epipolar line of a
+  // sideways sweep runs along the growth rings) and the ratio test would
+  // refuse most true matches.
+  const Rigid3d T_ba = T_b * a.T_beam_camera;
   // For each free feature of a: best and second best among the compatible
   // free features of b; then each b feature keeps its best a.
   std::vector<int> match_of_b(b.features.size(), -1), dist_of_b(b.features.size(), 1 << 20);
@@ -387,10 +445,24 @@ void KeypointMap::Triangulate(int slot_new, int slot_old, double max_depth) {
     if (a.landmark[i] >= 0) continue;
     const Eigen::Vector3d x = a.features.normalized[i].homogeneous();
     const double scale = OctaveScale(a.features.octaves[i], options_.orb_scale_factor);
+    // The ray's segment in b (normalised coordinates).
+    const Eigen::Vector3d near_b = T_ba * (x * min_depth), far_b = T_ba * (x * max_depth);
+    if (far_b.z() <= 0.01) continue;
+    const Eigen::Vector3d near_clipped =
+        near_b.z() > 0.01
+            ? near_b
+            : far_b + (near_b - far_b) * ((far_b.z() - 0.01) / (far_b.z() - near_b.z()));
+    const Eigen::Vector2d s0 = near_clipped.hnormalized(), s1 = far_b.hnormalized();
+    const Eigen::Vector2d seg = s1 - s0;
+    const double seg2 = std::max(seg.squaredNorm(), 1e-18);
+    const double gate_b = 2 * epipolar * scale;
     int best = 1 << 20, second = 1 << 20, best_j = -1;
     for (size_t k = 0; k < free_b.size(); ++k) {
       if (std::abs(lines[k].dot(x)) > epipolar * scale) continue;
       const int j = free_b[k];
+      const Eigen::Vector2d& xb = b.features.normalized[j];
+      const double t = std::clamp((xb - s0).dot(seg) / seg2, 0.0, 1.0);
+      if ((xb - s0 - t * seg).squaredNorm() > gate_b * gate_b) continue;
       if (std::abs(b.features.octaves[j] - a.features.octaves[i]) > 1) continue;
       const int d = Hamming(a.features.descriptors[i], b.features.descriptors[j]);
       if (d < best) {
@@ -434,6 +506,51 @@ void KeypointMap::Triangulate(int slot_new, int slot_old, double max_depth) {
     b.landmark[j] = int(landmarks_.size());
     landmarks_.push_back(lm);
   }
+}
+
+bool KeypointMap::RefineLandmark(int l) {
+  Landmark& lm = landmarks_[l];
+  const size_t n = lm.observations.size();
+  if (n < 3) return n == 2 || n == 1;
+  std::vector<Rigid3d> T(n);
+  std::vector<Eigen::Vector2d> x(n);
+  std::vector<double> w(n);
+  for (size_t k = 0; k < n; ++k) {
+    const KeyframeSlot& kf = keyframes_[lm.observations[k].first];
+    const int i = lm.observations[k].second;
+    T[k] = kf.T_beam_camera.inverse();
+    x[k] = kf.features.normalized[i];
+    w[k] = 1.0 / OctaveScale(kf.features.octaves[i], options_.orb_scale_factor);
+  }
+  Eigen::Vector3d X;
+  if (!TriangulateDlt(T, x, &X)) return false;
+  // Gauss-Newton on the normalised reprojection errors (the DLT minimises
+  // an algebraic error).
+  for (int it = 0; it < 4; ++it) {
+    Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d g = Eigen::Vector3d::Zero();
+    for (size_t k = 0; k < n; ++k) {
+      const Eigen::Vector3d pc = T[k] * X;
+      if (pc.z() < 0.02) return false;
+      const Eigen::Vector2d r = pc.hnormalized() - x[k];
+      Eigen::Matrix<double, 2, 3> J;
+      J << 1 / pc.z(), 0, -pc.x() / (pc.z() * pc.z()), 0, 1 / pc.z(), -pc.y() / (pc.z() * pc.z());
+      const Eigen::Matrix<double, 2, 3> JR = J * T[k].linear();
+      H += w[k] * w[k] * JR.transpose() * JR;
+      g += w[k] * w[k] * JR.transpose() * r;
+    }
+    const Eigen::Vector3d dx = H.ldlt().solve(-g);
+    if (!dx.allFinite()) return false;
+    X += dx;
+    if (dx.norm() < 1e-7) break;
+  }
+  const double gate = options_.max_reprojection_px / camera_.fx();
+  for (size_t k = 0; k < n; ++k) {
+    const Eigen::Vector3d pc = T[k] * X;
+    if (pc.z() < 0.02 || (pc.hnormalized() - x[k]).norm() * w[k] > gate) return false;
+  }
+  lm.position = X;
+  return true;
 }
 
 void KeypointMap::UpdateKeyframePose(int keyframe, const Rigid3d& T_beam_camera) {

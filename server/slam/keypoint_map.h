@@ -55,7 +55,7 @@ struct KeypointOptions {
 
   // Triangulation between a new keyframe and its `triangulation_neighbours`
   // previous keyframes.
-  int triangulation_neighbours = 2;
+  int triangulation_neighbours = 4;
   double epipolar_px = 2.0;       // distance to the epipolar line, pixels
   double min_parallax_deg = 1.0;  // rays must meet at least at this angle
   double max_reprojection_px = 2.0;
@@ -64,6 +64,9 @@ struct KeypointOptions {
   // Tracking: PnP RANSAC over landmark matches (+ mapped marker corners).
   int min_tracking_inliers = 20;
   double pnp_threshold_px = 2.5;
+  // Precision of a mapped marker's corner in the pose refinement, pixels
+  // (ORB keypoints count as 1 px x 1.2^octave).
+  double marker_corner_sigma_px = 0.2;
 
   // Keyframes while tracking from keypoints: the camera moved this far or
   // turned this much since the last keyframe, or re-finds fewer than this
@@ -203,7 +206,11 @@ class KeypointMap {
   std::vector<std::pair<int, int>> MatchByProjection(const KeypointFeatures& features,
                                                      const Rigid3d& T_beam_camera, double radius_px,
                                                      const std::vector<int>* skip_features) const;
-  void Triangulate(int slot_new, int slot_old, double max_depth);
+  void Triangulate(int slot_new, int slot_old, double min_depth, double max_depth);
+  // Re-triangulates landmark `l` from all its observations (keyframe poses
+  // fixed); false, leaving it unchanged, when they do not agree within
+  // max_reprojection_px.
+  bool RefineLandmark(int l);
 
   Camera camera_;
   KeypointOptions options_;
