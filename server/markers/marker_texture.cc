@@ -35,14 +35,17 @@ constexpr AprilTagFamilyInfo kAprilTagFamilies[] = {
 };
 
 // The families live for the whole process (libapriltag's tables are static
-// data; creating them once avoids re-allocating per texture).
+// data; creating them once avoids re-allocating per texture). The map is
+// never destroyed: a static map's destructor would drop the only pointers to
+// the families before the process ends (LeakSanitizer reported them as
+// leaks), and a caller may still hold a family during static destruction.
 apriltag_family_t* AprilTagFamily(const std::string& family) {
   static std::mutex mutex;
-  static std::map<std::string, apriltag_family_t*> families;
+  static auto* const families = new std::map<std::string, apriltag_family_t*>;
   std::lock_guard<std::mutex> lock(mutex);
-  if (auto it = families.find(family); it != families.end()) return it->second;
+  if (auto it = families->find(family); it != families->end()) return it->second;
   for (const AprilTagFamilyInfo& info : kAprilTagFamilies) {
-    if (family == info.name) return families[family] = info.create();
+    if (family == info.name) return (*families)[family] = info.create();
   }
   return nullptr;
 }
