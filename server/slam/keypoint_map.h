@@ -41,7 +41,7 @@ struct KeypointOptions {
   double tau_m = 3.0;
 
   // ORB (cv::ORB) on each keyframe and on frames tracked from keypoints.
-  int orb_features = 1000;
+  int orb_features = 2000;
   float orb_scale_factor = 1.2f;
   int orb_levels = 8;
   int orb_fast_threshold = 12;  // wood grain is low-contrast: below OpenCV's 20
@@ -57,7 +57,7 @@ struct KeypointOptions {
   // previous keyframes.
   int triangulation_neighbours = 4;
   double epipolar_px = 2.0;       // distance to the epipolar line, pixels
-  double min_parallax_deg = 1.0;  // rays must meet at least at this angle
+  double min_parallax_deg = 3.0;  // rays must meet at least at this angle
   double max_reprojection_px = 2.0;
   double max_depth_factor = 2.0;  // background test (see above)
 

@@ -2,19 +2,17 @@
 // rendered in memory, tags detected by the real STag detector, and the map
 // built with and without images (keypoints on / off).
 //
-// The renderer's wood grain is nearly one-dimensional (growth rings running
-// along the beam): ORB finds about 200 corners in a 1280x720 frame of the
-// tag-free middle of `sparse-3m-mapping`, most of them on the floor, so no
-// keypoint method can bridge that beam as rendered (docs/mapping.md,
-// "Measured"). The scene variant below gives the middle of the beam some
-// texture: small patches of printed STag squares whose ids are NOT the
-// beam's (`id_ranges` excludes them, so they are never markers, only
-// texture), every 0.25 m.
+// The builtin `sparse-3m-mapping` scene is mapped as rendered: the wood has
+// knots, flecks and uneven growth rings (tools/synth/procedural.h), ~800 ORB
+// corners per 1280x720 frame on the tag-free middle of the beam. (Before,
+// the grain was lines only, ~5 corners a frame, and this test textured the
+// middle with foreign STag patches instead.)
 #include <gtest/gtest.h>
 
 #include <sys/resource.h>
 #include <Eigen/Geometry>
 
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -131,92 +129,99 @@ double AteMm(const RunResult& r, const RenderedRun& run) {
   return ate.ate_rms * 1e3;
 }
 
-// The paper's Fig. 7 case: tags only within 0.3 m of the two ends of a 3 m
-// beam, one end-to-end pass. Marker-only mapping loses track in the middle
-// and keeps one end; with keypoints one map holds both ends.
-TEST(KeypointMapping, BridgesTheTagFreeMiddleOfA3mBeam) {
+Eigen::Vector3d Centre(const MapMarker& m) {
+  return 0.25 * (m.corners[0] + m.corners[1] + m.corners[2] + m.corners[3]);
+}
+
+// The paper's Fig. 7 case, the builtin scene `sparse-3m-mapping` as is (3 m
+// beam, tags only within 0.3 m of each end, 1280x720): its first end-to-end
+// pass (frames 0..299 of 600) at 15 frames/s. Marker-only mapping loses track
+// in the untagged 2.4 m and keeps one end; with keypoints one map holds both
+// ends, each end as accurate as a marker-only map, their relative placement
+// carrying the drift of 2.4 m of keypoint tracking (bench/bridging measures
+// the whole sweep; docs/benchmarks/mapping.md, "Bridging a 3 m beam").
+TEST(KeypointMapping, BridgesTheTagFreeMiddleOfTheBuiltin3mBeam) {
   synth::Scene scene;
   ASSERT_TRUE(synth::BuiltinScene("sparse-3m-mapping", &scene).ok());
-  scene.camera = HalfCamera();
-  scene.effects.supersampling = 1;
-  const std::vector<std::array<double, 2>> ends = {{-1.5, -1.2}, {1.2, 1.5}};
-  scene.tags.x_ranges = ends;
-  for (double x = -1.0; x <= 1.01; x += 0.25) scene.tags.x_ranges.push_back({x - 0.03, x + 0.03});
   RenderedRun run;
-  // The first pass (frames 0..299 of 600) at 10 frames/s.
-  Render(scene, 0, 299, 3, &run);
+  Render(scene, 0, 299, 2, &run);
   if (HasFatalFailure()) return;
-
-  MapBuilderOptions builder;
-  for (const MapMarker& m : run.truth) {
-    const double x = m.T_beam_marker.translation().x();
-    if (x <= -1.19 || x >= 1.19) builder.id_ranges.push_back({m.id, m.id});
-  }
-  const std::vector<MapMarker> mappable = Mappable(run, builder.id_ranges);
+  const std::vector<MapMarker> mappable = Mappable(run, {});
+  std::map<int, const MapMarker*> truth;
   int mappable_low = 0, mappable_high = 0;
-  for (const MapMarker& m : mappable)
-    (m.T_beam_marker.translation().x() < 0 ? mappable_low : mappable_high)++;
+  std::vector<MapMarker> low, high;
+  for (const MapMarker& m : mappable) {
+    truth[m.id] = &m;
+    (Centre(m).x() < 0 ? low : high).push_back(m);
+  }
+  mappable_low = int(low.size());
+  mappable_high = int(high.size());
   ASSERT_GT(mappable_low, 10);
   ASSERT_GT(mappable_high, 10);
-
-  auto ends_of = [&](const BeamMap& map, int* low, int* high) {
-    *low = *high = 0;
+  auto ends_of = [&](const BeamMap& map, int* n_low, int* n_high) {
+    *n_low = *n_high = 0;
     for (const MapMarker& m : map.markers) {
-      for (const MapMarker& t : mappable) {
-        if (t.id == m.id) (t.T_beam_marker.translation().x() < 0 ? *low : *high)++;
-      }
+      auto it = truth.find(m.id);
+      if (it != truth.end()) (Centre(*it->second).x() < 0 ? *n_low : *n_high)++;
     }
   };
 
-  const RunResult off = Map(run, builder, /*images=*/false);
+  const RunResult off = Map(run, MapBuilderOptions(), /*images=*/false);
   ASSERT_TRUE(off.status.ok()) << off.status.message();
   int off_low = 0, off_high = 0;
   ends_of(off.map, &off_low, &off_high);
 
-  const RunResult on = Map(run, builder, /*images=*/true);
+  const RunResult on = Map(run, MapBuilderOptions(), /*images=*/true);
   ASSERT_TRUE(on.status.ok()) << on.status.message();
   int on_low = 0, on_high = 0;
   ends_of(on.map, &on_low, &on_high);
   CornerErrorStats e, e_low, e_high;
   ASSERT_TRUE(MarkerCornerError(on.map.markers, mappable, &e).ok());
-  std::vector<MapMarker> low, high;
-  for (const MapMarker& m : mappable)
-    (m.T_beam_marker.translation().x() < 0 ? low : high).push_back(m);
   ASSERT_TRUE(MarkerCornerError(on.map.markers, low, &e_low).ok());
   ASSERT_TRUE(MarkerCornerError(on.map.markers, high, &e_high).ok());
+  // Length: the two mapped tags farthest apart along the beam, one per end.
+  const MapMarker *lo = nullptr, *hi = nullptr;
+  for (const MapMarker& m : on.map.markers) {
+    auto it = truth.find(m.id);
+    if (it == truth.end()) continue;
+    if (!lo || Centre(*it->second).x() < Centre(*truth[lo->id]).x()) lo = &m;
+    if (!hi || Centre(*it->second).x() > Centre(*truth[hi->id]).x()) hi = &m;
+  }
+  ASSERT_TRUE(lo && hi);
+  const double true_length = (Centre(*truth[hi->id]) - Centre(*truth[lo->id])).norm();
+  const double length_error = (Centre(*hi) - Centre(*lo)).norm() - true_length;
   std::printf(
       "  CPU per frame (AddFrame, detection excluded): %.2f ms markers only, %.2f ms "
       "keypoints; Finish %.2f s / %.2f s\n",
       off.add_frame_cpu_ms, on.add_frame_cpu_ms, off.finish_cpu_s, on.finish_cpu_s);
   std::printf(
-      "  wall time in keypoints (ORB, matching, PnP, triangulation) %.2f s, local BA %.2f s "
-      "(%d runs)\n",
-      on.report.base.keypoint_seconds, on.report.base.local_ba_seconds,
-      on.report.base.local_ba_runs);
-  std::printf("  each end on its own: corner RMS %.3f / %.3f mm\n", e_low.rms * 1e3,
-              e_high.rms * 1e3);
-  std::printf(
-      "3 m beam, tags at the ends, %zu frames: mappable %d + %d\n"
+      "builtin 3 m beam, first pass, %zu frames: mappable %d + %d\n"
       "  markers only: %d + %d mapped, %d segments (%d merged)\n"
-      "  keypoints:    %d + %d mapped, %d segments, %d keypoints, %d frames from keypoints, "
-      "corner RMS %.2f mm max %.2f mm, ATE %.1f mm\n",
+      "  keypoints:    %d + %d mapped, %d segments (%d merged), %d frames from keypoints, "
+      "corner RMS %.2f mm max %.2f mm, each end %.3f / %.3f mm, length error %.2f mm over "
+      "%.3f m, ATE %.1f mm\n",
       run.index.size(), mappable_low, mappable_high, off_low, off_high, off.report.segments,
-      off.report.segments_merged, on_low, on_high, on.report.segments, on.report.base.keypoints,
-      on.report.base.frames_tracked_by_keypoints, e.rms * 1e3, e.max * 1e3, AteMm(on, run));
+      off.report.segments_merged, on_low, on_high, on.report.segments, on.report.segments_merged,
+      on.report.base.frames_tracked_by_keypoints, e.rms * 1e3, e.max * 1e3, e_low.rms * 1e3,
+      e_high.rms * 1e3, length_error * 1e3, true_length, AteMm(on, run));
 
   // Markers only: one end is missing (the far end cannot be merged).
   EXPECT_TRUE(off_low == 0 || off_high == 0);
-  // Keypoints: both ends in one map, every mappable marker of them.
-  EXPECT_EQ(on.report.segments_merged, 1);
-  EXPECT_GE(on_low + on_high, int(0.9 * mappable.size()));
-  EXPECT_GE(on_high, int(0.8 * mappable_high));
+  // Keypoints: both ends in one map, nearly every mappable marker of them
+  // (measured 15 + 14 of 15 + 14, 98 of 150 frames tracked from keypoints).
   EXPECT_GE(on_low, int(0.8 * mappable_low));
-  // Each end is as accurate as a marker-only map; their relative placement
-  // carries the drift of 2.4 m of keypoint tracking (measured 43-45 mm RMS
-  // over the whole beam at 640x360, docs/mapping.md "Measured").
+  EXPECT_GE(on_high, int(0.8 * mappable_high));
+  EXPECT_GT(on.report.base.frames_tracked_by_keypoints, 50);
+  // Each end is as accurate as a marker-only map (0.023 / 0.033 mm measured).
   EXPECT_LT(e_low.rms, 0.3e-3);
   EXPECT_LT(e_high.rms, 0.3e-3);
-  EXPECT_LT(e.rms, 0.08);
+  // The gap: the drift of 2.4 m of keypoint tracking is mostly scale (bend
+  // 0.5 mm): measured length error -0.9 mm, corner RMS 0.55 mm at the
+  // defaults (2000 ORB features, 3 deg minimum parallax); -6 / +5.5 mm with
+  // only one of the two, +21 mm (10.6 mm RMS) with neither (the previous
+  // defaults). 5 mm (0.2 % of 2.7 m) separates those; 3 mm RMS likewise.
+  EXPECT_LT(std::abs(length_error), 5e-3);
+  EXPECT_LT(e.rms, 3e-3);
 }
 
 // Background keypoints (the workshop floor and walls behind a tag-rich
