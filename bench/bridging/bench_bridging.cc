@@ -260,7 +260,43 @@ void Probe(synth::SceneRenderer* renderer, const Frames& frames, const std::stri
       n, ko.orb_features, ko.orb_fast_threshold, n ? on / n : 0.0, n ? off / n : 0.0);
 }
 
+// NAME=VALUE for a few KeypointOptions fields (experiments; docs list the
+// defaults).
+bool SetOption(const std::string& kv, KeypointOptions* o) {
+  const size_t eq = kv.find('=');
+  const std::string k = kv.substr(0, eq);
+  const double v = eq == std::string::npos ? 0.0 : std::atof(kv.substr(eq + 1).c_str());
+  if (k == "min_parallax_deg")
+    o->min_parallax_deg = v;
+  else if (k == "triangulation_neighbours")
+    o->triangulation_neighbours = int(v);
+  else if (k == "orb_features")
+    o->orb_features = int(v);
+  else if (k == "orb_fast_threshold")
+    o->orb_fast_threshold = int(v);
+  else if (k == "search_radius_px")
+    o->search_radius_px = v;
+  else if (k == "keyframe_translation_m")
+    o->keyframe_translation_m = v;
+  else if (k == "keyframe_angle_deg")
+    o->keyframe_angle_deg = v;
+  else if (k == "min_tracking_inliers")
+    o->min_tracking_inliers = int(v);
+  else if (k == "marker_corner_sigma_px")
+    o->marker_corner_sigma_px = v;
+  else if (k == "max_reprojection_px")
+    o->max_reprojection_px = v;
+  else if (k == "tau_m")
+    o->tau_m = v;
+  else {
+    std::fprintf(stderr, "unknown keypoint option '%s'\n", k.c_str());
+    return false;
+  }
+  return true;
+}
+
 int Main(int argc, char** argv) {
+  std::vector<std::string> variants;
   int every = 2, max_frames = 0;
   std::string keypoints = "both", crop_png, map_out;
   bool probe_only = false;
@@ -284,34 +320,10 @@ int Main(int argc, char** argv) {
     else if (a == "--verbose")
       g_verbose = true;
     else if (a == "--kp") {
-      const std::string kv = next();
-      const size_t eq = kv.find('=');
-      const std::string k = kv.substr(0, eq);
-      const double v = eq == std::string::npos ? 0.0 : std::stod(kv.substr(eq + 1));
-      KeypointOptions& o = g_keypoints;
-      if (k == "min_parallax_deg")
-        o.min_parallax_deg = v;
-      else if (k == "triangulation_neighbours")
-        o.triangulation_neighbours = int(v);
-      else if (k == "orb_features")
-        o.orb_features = int(v);
-      else if (k == "orb_fast_threshold")
-        o.orb_fast_threshold = int(v);
-      else if (k == "search_radius_px")
-        o.search_radius_px = v;
-      else if (k == "keyframe_translation_m")
-        o.keyframe_translation_m = v;
-      else if (k == "keyframe_angle_deg")
-        o.keyframe_angle_deg = v;
-      else if (k == "min_tracking_inliers")
-        o.min_tracking_inliers = int(v);
-      else if (k == "tau_m")
-        o.tau_m = v;
-      else {
-        std::fprintf(stderr, "--kp: unknown %s\n", k.c_str());
-        return 2;
-      }
-    } else if (a == "--save-crop")
+      if (!SetOption(next(), &g_keypoints)) return 2;
+    } else if (a == "--variant")
+      variants.push_back(next());
+    else if (a == "--save-crop")
       crop_png = next();
     else if (a == "--map-out")
       map_out = next();
@@ -412,6 +424,19 @@ int Main(int argc, char** argv) {
       const Status w = WriteMapFile(path, r.map);
       if (!w.ok()) std::fprintf(stderr, "%s\n", w.message().c_str());
     }
+  }
+  const KeypointOptions defaults = g_keypoints;
+  for (const std::string& v : variants) {
+    g_keypoints = defaults;
+    std::string rest = v;
+    bool ok = true;
+    while (!rest.empty() && ok) {
+      const size_t comma = rest.find(',');
+      ok = SetOption(rest.substr(0, comma), &g_keypoints);
+      rest = comma == std::string::npos ? "" : rest.substr(comma + 1);
+    }
+    if (!ok) return 2;
+    Report(v.c_str(), RunMapping(scene.camera, frames, true), frames, mappable);
   }
   return 0;
 }
