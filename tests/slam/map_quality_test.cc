@@ -43,7 +43,7 @@ TEST(MapQuality, FlagsHighReprojectionError) {
   sweep.pixel_noise = 0.0;
   sweep.num_frames = 40;
   for (const SyntheticFrame& f : SimulateSweep(sweep, map.camera, map.markers, map.tag_size)) {
-    map.keyframes.push_back({f.frame_index, f.timestamp, f.T_beam_camera, f.observations});
+    map.keyframes.push_back({f.frame_index, f.timestamp, f.T_beam_camera, f.observations, {}});
   }
   // Move one marker by 3 mm along its face: it no longer fits its views.
   const int id = map.keyframes[20].observations.front().marker_id;
