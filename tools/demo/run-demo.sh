@@ -57,14 +57,21 @@ json() {  # json FILE EXPR  (python3 is part of Debian's base; only for the summ
 }
 
 step "1/7 render the synthetic workshop: a jointed beam, mapping sweep, drill and saw cameras"
-"$KERF" synth --builtin workshop-joint-mapping -o "$OUT/mapping" --every 2 >"$LOG/synth-mapping.log" 2>&1 &
+render() {  # render CLIP SCENE ARGS...: kerf synth a built-in scene into $OUT/CLIP
+  local clip=$1 scene=$2
+  shift 2
+  "$KERF" synth --builtin "$scene" -o "$OUT/$clip" "$@" >"$LOG/synth-$clip.log" 2>&1 ||
+    fail "kerf synth $scene (see $LOG/synth-$clip.log)"
+}
+# Two renders at a time (two cores): the sweep and the drill, then the saw.
+# A failed background render has printed its reason: just stop.
+render mapping workshop-joint-mapping --every 2 &
 p1=$!
-"$KERF" synth --builtin workshop-joint-drill -o "$OUT/drill" --max-frames 60 >"$LOG/synth-drill.log" 2>&1 &
+render drill workshop-joint-drill --max-frames 60 &
 p2=$!
-wait $p1 || fail "kerf synth workshop-joint-mapping (see $LOG/synth-mapping.log)"
-"$KERF" synth --builtin workshop-joint-saw -o "$OUT/saw" --max-frames 60 >"$LOG/synth-saw.log" 2>&1 ||
-  fail "kerf synth workshop-joint-saw (see $LOG/synth-saw.log)"
-wait $p2 || fail "kerf synth drill (see $LOG/synth-drill.log)"
+wait $p1 || exit 1
+render saw workshop-joint-saw --max-frames 60
+wait $p2 || exit 1
 for s in mapping drill saw; do
   echo "  $s: $(find "$OUT/$s/frames" -name '*.png' | wc -l) frames -> $OUT/$s"
 done
@@ -95,16 +102,33 @@ STORE="$OUT/store"
 "$KERF" maps --store "$STORE" list | sed 's/^/  /'
 
 step "5/7 track the drill and saw cameras against the stored map"
-for tool in drill saw; do
+track_offline() {  # track_offline TOOL: kerf track + kerf eval poses on $OUT/TOOL
+  local tool=$1
   "$KERF" track --map "$OUT/beam.kmap" --input "$OUT/$tool/frames" --calib "$OUT/$tool/calib.yml" \
-    --timestamps "$OUT/$tool/gt_poses.tum" -o "$OUT/$tool.tum" --stats "$OUT/$tool-stats.json" --overlay "$OUT/$tool-overlay.mp4" \
-    --mesh "$OUT/beam.ply" -q >"$LOG/track-$tool.log" 2>&1 || fail "kerf track $tool (see $LOG/track-$tool.log)"
+    --timestamps "$OUT/$tool/gt_poses.tum" -o "$OUT/$tool.tum" --stats "$OUT/$tool-stats.json" \
+    --overlay "$OUT/$tool-overlay.mp4" --mesh "$OUT/beam.ply" -q >"$LOG/track-$tool.log" 2>&1 ||
+    fail "kerf track $tool (see $LOG/track-$tool.log)"
   "$KERF" eval poses --est "$OUT/$tool.tum" --gt "$OUT/$tool/gt_poses.tum" \
     --json "$OUT/$tool-eval.json" >"$LOG/eval-$tool.log" 2>&1 || fail "kerf eval poses $tool (see $LOG/eval-$tool.log)"
-done
+}
+track_offline drill
+track_offline saw
 
 step "6/7 kerfd on loopback: map through the request API, relocalize (auto), stream to a client"
-cat >"$OUT/kerfd.yaml" <<EOF
+kerfd_tool() {  # kerfd_tool ID CLIP FPS BEAM: one kerfd tool replaying $OUT/CLIP
+  cat <<EOF
+  - tool_id: $1
+    source: $OUT/$2/frames
+    fps: $3
+    calibration: $OUT/$2/calib.yml
+    family: stag-hd11
+    tag_size: 0.020
+    preload: true
+    beam: $4
+EOF
+}
+{
+  cat <<EOF
 # Written by tools/demo/run-demo.sh
 server_id: kerfd-demo
 log_level: info
@@ -115,31 +139,11 @@ ros2: true
 store: $STORE
 status_period_s: 1.0
 tools:
-  - tool_id: drill
-    source: $OUT/drill/frames
-    fps: 30
-    calibration: $OUT/drill/calib.yml
-    family: stag-hd11
-    tag_size: 0.020
-    preload: true
-    beam: auto
-  - tool_id: saw
-    source: $OUT/saw/frames
-    fps: 30
-    calibration: $OUT/saw/calib.yml
-    family: stag-hd11
-    tag_size: 0.020
-    preload: true
-    beam: auto
-  - tool_id: mapper
-    source: $OUT/mapping/frames
-    fps: 15
-    calibration: $OUT/mapping/calib.yml
-    family: stag-hd11
-    tag_size: 0.020
-    preload: true
-    beam: ""
 EOF
+  kerfd_tool drill drill 30 auto
+  kerfd_tool saw saw 30 auto
+  kerfd_tool mapper mapping 15 '""' # no beam: it maps one on request
+} >"$OUT/kerfd.yaml"
 "$KERFD" --config "$OUT/kerfd.yaml" --run-for $((STREAM_S + 120)) >"$LOG/kerfd.log" 2>&1 &
 KERFD_PID=$!
 trap 'kill $KERFD_PID 2>/dev/null || true' EXIT
@@ -184,7 +188,8 @@ step "7/7 summary"
 # Live accuracy: the poses kerf watch received, matched to the rendered ground
 # truth by frame (the replay loops: frame = seq mod clip length; first
 # occurrence of each frame), aligned and scored by kerf eval poses.
-for tool in drill saw; do
+score_live() {  # score_live TOOL: its poses in watch.txt against the ground truth
+  local tool=$1
   python3 - "$OUT/watch.txt" "$tool" "$OUT/$tool/gt_poses.tum" "$OUT/live-$tool.tum" <<'PY' ||
 import sys
 watch, tool, gt_path, out = sys.argv[1:]
@@ -205,7 +210,9 @@ PY
   "$KERF" eval poses --est "$OUT/live-$tool.tum" --gt "$OUT/$tool/gt_poses.tum" \
     --json "$OUT/live-$tool-eval.json" --no-plots >"$LOG/eval-live-$tool.log" 2>&1 ||
     fail "kerf eval poses (live $tool, see $LOG/eval-live-$tool.log)"
-done
+}
+score_live drill
+score_live saw
 python3 - "$OUT" "$STREAM_S" <<'PY' || fail "summary (a tool received no tracked poses)"
 import json, os, sys
 out, stream_s = sys.argv[1], float(sys.argv[2])
