@@ -65,8 +65,11 @@ struct KeypointOptions {
   int min_tracking_inliers = 20;
   double pnp_threshold_px = 2.5;
   // Precision of a mapped marker's corner in the pose refinement, pixels
-  // (ORB keypoints count as 1 px x 1.2^octave).
-  double marker_corner_sigma_px = 0.2;
+  // (ORB keypoints count as 1 px x 1.2^octave). The frames leaving the last
+  // tags set the scale of a whole untagged stretch, and it is sensitive to
+  // this (3 m bridge, docs/benchmarks/mapping.md): 0.5 gave the smallest
+  // length error under two keyframe policies; 0.2 and 0.7 gave 20-50 mm.
+  double marker_corner_sigma_px = 0.5;
 
   // Keyframes while tracking from keypoints: the camera moved this far or
   // turned this much since the last keyframe, or re-finds fewer than this

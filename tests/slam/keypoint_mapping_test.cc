@@ -212,16 +212,19 @@ TEST(KeypointMapping, BridgesTheTagFreeMiddleOfTheBuiltin3mBeam) {
   EXPECT_GE(on_low, int(0.8 * mappable_low));
   EXPECT_GE(on_high, int(0.8 * mappable_high));
   EXPECT_GT(on.report.base.frames_tracked_by_keypoints, 50);
-  // Each end is as accurate as a marker-only map (0.023 / 0.033 mm measured).
+  // Each end is as accurate as a marker-only map (0.02-0.05 mm measured).
   EXPECT_LT(e_low.rms, 0.3e-3);
   EXPECT_LT(e_high.rms, 0.3e-3);
   // The gap: the drift of 2.4 m of keypoint tracking is mostly scale (bend
-  // 0.5 mm): measured length error -0.9 mm, corner RMS 0.55 mm at the
-  // defaults (2000 ORB features, 3 deg minimum parallax); -6 / +5.5 mm with
-  // only one of the two, +21 mm (10.6 mm RMS) with neither (the previous
-  // defaults). 5 mm (0.2 % of 2.7 m) separates those; 3 mm RMS likewise.
-  EXPECT_LT(std::abs(length_error), 5e-3);
-  EXPECT_LT(e.rms, 3e-3);
+  // 0.5-1.4 mm), set by the few frames leaving the last tags and carried
+  // across. Measured at the defaults: length error -1.2 mm (corner RMS
+  // 0.7 mm), +1.9 mm (1.1 mm) under a pending keyframe-policy change; but
+  // 5-50 mm with small changes of the options (features, parallax, marker
+  // weight, keyframe gap; 9 of 18 variants above 10 mm, see
+  // docs/benchmarks/mapping.md "Bridging a 3 m beam"). 10 mm (0.37 % of
+  // 2.7 m) keeps the bridge in the good regime; RMS is about half of it.
+  EXPECT_LT(std::abs(length_error), 10e-3);
+  EXPECT_LT(e.rms, 5e-3);
 }
 
 // Background keypoints (the workshop floor and walls behind a tag-rich
