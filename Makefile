@@ -31,8 +31,12 @@ demo: build
 bench: build
 	@bash bench/run-benchmarks.sh $(BUILD)
 
+# The whole suite under ASan + UBSan, leaks included (docs/sanitizers.md).
+# The test preset carries the sanitizer options and deploy/lsan.supp, which
+# `ctest --test-dir` would not apply.
 asan:
-	@$(MAKE) test PRESET=asan
+	@$(MAKE) build PRESET=asan
+	@ctest --preset asan -j $(JOBS)
 
 format:
 	@git ls-files '*.h' '*.cc' | xargs clang-format -i
