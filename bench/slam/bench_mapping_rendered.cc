@@ -18,6 +18,9 @@
 // so re-runs only map. Prints markdown tables.
 //
 //   bench_mapping_rendered [--cache DIR] [--only SUBSTRING] [--no-rs] [--no-merge]
+//   (--kf-fraction, --kf-gap (tag-rich), --lba-every, --tag-rich MARKERS
+//   (1000000: the old policy everywhere), --local-window, --local-iterations
+//   override the mapping defaults, for keyframe-policy experiments)
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -231,6 +234,21 @@ class TimedDetector : public MarkerDetector {
   std::unique_ptr<MarkerDetector> inner_;
 };
 
+// Mapping options changed from the command line (policy experiments).
+struct OptionOverrides {
+  double kf_fraction = -1, tag_rich = -1;
+  int kf_gap = -1, local_window = -1, local_iterations = -1, lba_every = -1;
+  void Apply(MapBuilderOptions* o) const {
+    if (kf_fraction >= 0) o->keyframe_new_view_fraction = kf_fraction;
+    if (kf_gap >= 0) o->keyframe_min_frame_gap_tag_rich = kf_gap;
+    if (tag_rich >= 0) o->tag_rich_markers = int(tag_rich);
+    if (lba_every > 0) o->local_ba_every_keyframes_tag_rich = lba_every;
+    if (local_window > 0) o->local_ba_window = local_window;
+    if (local_iterations > 0) o->local_ba.max_iterations = local_iterations;
+  }
+};
+OptionOverrides g_overrides;
+
 struct MapRun {
   Status status;
   BeamMap map;
@@ -278,6 +296,7 @@ MapRun RunMapping(const Sequence& seq, size_t begin, size_t end, bool replay_ba 
   options.mapping.builder.family = seq.family;
   options.mapping.builder.tag_size = seq.tag_size;
   options.mapping.builder.keep_warped_map = keep_warped;
+  g_overrides.Apply(&options.mapping.builder);
   double last_progress = 0.0;
   const double t0 = ThreadCpuSeconds(), p0 = ProcessCpuSeconds();
   MapFromImagesTimings timings;
@@ -472,6 +491,18 @@ int main(int argc, char** argv) {
       merge = false;
     } else if (a == "--no-matrix") {
       matrix = false;
+    } else if (a == "--kf-fraction" && i + 1 < argc) {
+      g_overrides.kf_fraction = std::atof(argv[++i]);
+    } else if (a == "--tag-rich" && i + 1 < argc) {
+      g_overrides.tag_rich = std::atof(argv[++i]);
+    } else if (a == "--lba-every" && i + 1 < argc) {
+      g_overrides.lba_every = std::atoi(argv[++i]);
+    } else if (a == "--kf-gap" && i + 1 < argc) {
+      g_overrides.kf_gap = std::atoi(argv[++i]);
+    } else if (a == "--local-window" && i + 1 < argc) {
+      g_overrides.local_window = std::atoi(argv[++i]);
+    } else if (a == "--local-iterations" && i + 1 < argc) {
+      g_overrides.local_iterations = std::atoi(argv[++i]);
     } else if (a == "--rs-line-us" && i + 1 < argc) {
       rs_line_s = std::atof(argv[++i]) * 1e-6;
     } else if (a.rfind("--benchmark_", 0) == 0) {
@@ -479,7 +510,9 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: %s [--cache DIR] [--only SUBSTRING] [--no-matrix] [--no-merge] "
-                   "[--no-rs] [--rs-line-us US]\n",
+                   "[--no-rs] [--rs-line-us US] [--kf-fraction F] [--kf-gap N] [--lba-every N] "
+                   "[--tag-rich N] "
+                   "[--local-window N] [--local-iterations N]\n",
                    argv[0]);
       return 2;
     }

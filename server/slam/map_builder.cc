@@ -82,6 +82,8 @@ bool MapBuilderOptions::Check(std::string* error) const {
   if (marker_max_views < marker_min_views) return fail("marker_max_views < marker_min_views");
   if (max_keyframes_per_marker < 1) return fail("max_keyframes_per_marker must be >= 1");
   if (local_ba_window < 1) return fail("local_ba_window must be >= 1");
+  if (local_ba_every_keyframes_tag_rich < 1)
+    return fail("local_ba_every_keyframes_tag_rich must be >= 1");
   std::string e;
   if (!keypoints.Check(&e)) return fail(e);
   if (!local_ba.Check(&e)) return fail("local_ba: " + e);
@@ -386,9 +388,16 @@ bool MapBuilder::TryInsertMarker(int id) {
   return true;
 }
 
-bool MapBuilder::WantsKeyframe(const Rigid3d& T_beam_camera,
-                               const std::vector<int>& inlier_ids) const {
+bool MapBuilder::TagRich(int markers_tracked) const {
+  // Never below tau_m: keypoints must keep their say where their weight is > 0.
+  return markers_tracked >= options_.tag_rich_markers &&
+         markers_tracked >= options_.keypoints.tau_m;
+}
+
+bool MapBuilder::WantsKeyframe(const Rigid3d& T_beam_camera, const std::vector<int>& inlier_ids,
+                               bool tag_rich) const {
   const Eigen::Vector3d eye = T_beam_camera.translation();
+  int fresh = 0;  // inlier markers seen from a new direction
   for (int id : inlier_ids) {
     auto it = keyframes_of_marker_.find(id);
     if (it == keyframes_of_marker_.end() || it->second.empty()) return true;
@@ -400,15 +409,16 @@ bool MapBuilder::WantsKeyframe(const Rigid3d& T_beam_camera,
           nearest,
           AngleBetween(eye - centre, map_.keyframes[k].T_beam_camera.translation() - centre));
     }
-    if (nearest > options_.keyframe_min_angle_deg * kDegToRad) return true;
+    if (nearest > options_.keyframe_min_angle_deg * kDegToRad) ++fresh;
   }
-  return false;
+  return fresh > 0 &&
+         (!tag_rich || fresh >= options_.keyframe_new_view_fraction * double(inlier_ids.size()));
 }
 
 void MapBuilder::InsertKeyframe(int64_t frame_index, double timestamp, const Rigid3d& T_beam_camera,
                                 const std::vector<MarkerObservation>& obs,
                                 const std::vector<int>& outlier_ids, KeypointFeatures* features,
-                                const std::vector<int>& tracked_landmarks) {
+                                const std::vector<int>& tracked_landmarks, bool tag_rich) {
   Keyframe kf;
   kf.frame_index = frame_index;
   kf.timestamp = timestamp;
@@ -437,20 +447,27 @@ void MapBuilder::InsertKeyframe(int64_t frame_index, double timestamp, const Rig
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
 
-  // Local BA: this keyframe and its most recent covisible neighbours vary,
-  // with the markers they see.
+  // Local BA on every `local_ba_every_keyframes`-th keyframe: the keyframes
+  // added since the last one and their most recent covisible neighbours
+  // vary, with the markers they see.
+  pending_local_ba_.push_back(k);
+  if (tag_rich && int(pending_local_ba_.size()) < options_.local_ba_every_keyframes_tag_rich)
+    return;
   std::set<int> covisible;
-  for (const MarkerObservation& o : kf.observations) {
-    auto it = keyframes_of_marker_.find(o.marker_id);
-    if (it == keyframes_of_marker_.end()) continue;
-    covisible.insert(it->second.begin(), it->second.end());
+  for (int p : pending_local_ba_) {
+    for (const MarkerObservation& o : map_.keyframes[p].observations) {
+      auto it = keyframes_of_marker_.find(o.marker_id);
+      if (it == keyframes_of_marker_.end()) continue;
+      covisible.insert(it->second.begin(), it->second.end());
+    }
+    if (keypoints_) {
+      for (int kk : keypoints_->CovisibleKeyframes(p)) covisible.insert(kk);
+    }
   }
-  if (keypoints_) {
-    for (int kk : keypoints_->CovisibleKeyframes(k)) covisible.insert(kk);
-  }
-  covisible.erase(k);
+  for (int p : pending_local_ba_) covisible.erase(p);
   BundleAdjustmentOptions local = options_.local_ba;
-  local.variable_keyframes = {k};
+  local.variable_keyframes = pending_local_ba_;
+  pending_local_ba_.clear();
   for (auto it = covisible.rbegin();
        it != covisible.rend() && int(local.variable_keyframes.size()) < options_.local_ba_window;
        ++it) {
@@ -606,14 +623,21 @@ MappingFrameResult MapBuilder::AddFrame(int64_t frame_index, double timestamp,
     if (TryInsertMarker(o.marker_id)) ++result.markers_added;
   }
 
-  const bool gap_ok = frame_index - last_keyframe_frame_ >= options_.keyframe_min_frame_gap;
+  // Tag-rich frames (docs/mapping.md "Keyframe policy"): the markers alone
+  // carry the map, so fewer keyframes, no ORB and deferred local BAs; the
+  // rest keep every lever the keypoint bridge needs.
+  const bool tag_rich = TagRich(int(inliers.size()));
+  const bool gap_ok =
+      frame_index - last_keyframe_frame_ >=
+      (tag_rich ? options_.keyframe_min_frame_gap_tag_rich : options_.keyframe_min_frame_gap);
   const bool keyframe =
       result.initialized_here || result.markers_added > 0 ||
-      (gap_ok && WantsKeyframe(T_beam_camera, inliers)) ||
+      (gap_ok && WantsKeyframe(T_beam_camera, inliers, tag_rich)) ||
       (gap_ok && by_keypoints && KeypointWantsKeyframe(T_beam_camera, result.keypoints_used));
   if (keyframe) {
     InsertKeyframe(frame_index, timestamp, T_beam_camera, obs, outliers,
-                   use_keypoints ? &get_features() : nullptr, tracked_landmarks);
+                   use_keypoints && !tag_rich ? &get_features() : nullptr, tracked_landmarks,
+                   tag_rich);
     T_beam_camera = map_.keyframes.back().T_beam_camera;
     result.keyframe = true;
   }
@@ -670,9 +694,25 @@ Status MapBuilder::Finish(BeamMap* out, MappingReport* report) {
   };
   KERF_RETURN_IF_ERROR(adjust("global bundle adjustment"));
 
-  // Warped markers: drop, re-adjust, re-check.
   r.quality = AssessMapQuality(options_.quality, map);
-  if (!r.quality.ok()) {
+  // A map bent as a whole (rolling shutter, wrong calibration, fast motion):
+  // every tag fits its views at ~1 px, yet the residual is far above the
+  // noise floor everywhere. Checked first: tags flagged in such a map are
+  // symptoms of the same bend, and dropping them repairs nothing.
+  auto check_bent = [&]() -> Status {
+    if (!r.quality.warped()) return Status::Ok();
+    if (!options_.keep_warped_map) {
+      if (report) *report = r;
+      return Status::Error(r.quality.residuals.message +
+                           " (to keep it anyway: MapBuilderOptions::keep_warped_map, "
+                           "kerf map --allow-warped)");
+    }
+    r.warped = true;  // kept on request, as it is
+    return Status::Ok();
+  };
+  KERF_RETURN_IF_ERROR(check_bent());
+  // Warped markers: drop, re-adjust, re-check.
+  if (!r.quality.ok() && !r.warped) {
     const double fraction = double(r.quality.flagged_ids.size()) / map.markers.size();
     if (fraction > options_.max_warped_fraction) {
       if (report) *report = r;
@@ -706,17 +746,7 @@ Status MapBuilder::Finish(BeamMap* out, MappingReport* report) {
       return Status::Error("the map is still warped after dropping markers: " +
                            r.quality.Summary());
     }
-  }
-  // A map bent as a whole: every tag fits its views at ~1 px, none is
-  // flagged, yet the residual is far above the noise floor everywhere.
-  if (r.quality.warped()) {
-    if (!options_.keep_warped_map) {
-      if (report) *report = r;
-      return Status::Error(r.quality.residuals.message +
-                           " (to keep it anyway: MapBuilderOptions::keep_warped_map, "
-                           "kerf map --allow-warped)");
-    }
-    r.warped = true;
+    KERF_RETURN_IF_ERROR(check_bent());
   }
   r.keyframes = int(map.keyframes.size());
   r.markers = int(map.markers.size());

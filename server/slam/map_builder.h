@@ -88,10 +88,29 @@ struct MapBuilderOptions {
   double marker_unambiguous_ratio = 6.0;  // ...unless one view is this unambiguous
   int marker_max_views = 30;              // candidate views kept (oldest dropped)
 
-  // Keyframes.
+  // Keyframes (docs/mapping.md "Keyframe policy"). A tracked frame is one
+  // when it inserts a marker, or when at least `keyframe_min_frame_gap`
+  // frames have passed and some inlier marker is seen from a direction more
+  // than `keyframe_min_angle_deg` away from every keyframe that holds it
+  // (markers with `max_keyframes_per_marker` keyframes do not count).
+  // Tag-rich frames - tracking >= `tag_rich_markers` markers (and >= tau_m)
+  // - are cheaper: the gap is `keyframe_min_frame_gap_tag_rich`, at least
+  // `keyframe_new_view_fraction` of the inliers must be seen from a new
+  // direction, no ORB keypoints are extracted (their weight is 0 there and
+  // landmarks only matter near tag-poor stretches), and the local BA runs on
+  // every `local_ba_every_keyframes_tag_rich`-th keyframe only (over the
+  // keyframes since the last one; a tag-poor keyframe runs it at once). The
+  // global BA still sees every keyframe. Tag-poor frames keep the full
+  // policy, which the keypoint bridge over untagged stretches needs (each
+  // of the tag-rich levers alone broke it: 6-45 mm length error over 3 m).
+  // 15 = 5 tau_m: the high-density 1 m stripes show ~45 tags a frame.
   double keyframe_min_angle_deg = 6.0;
   int max_keyframes_per_marker = 20;
   int keyframe_min_frame_gap = 2;  // frames between keyframes (insertions excepted)
+  int tag_rich_markers = 15;
+  int keyframe_min_frame_gap_tag_rich = 3;
+  double keyframe_new_view_fraction = 0.3;
+  int local_ba_every_keyframes_tag_rich = 4;
 
   // Tracking.
   FrameLocalizerOptions localizer;
@@ -217,12 +236,14 @@ class MapBuilder {
   bool TryInitializeFromTwoViews(int64_t frame_index, const std::vector<MarkerObservation>& obs,
                                  Rigid3d* T_beam_camera);
   bool TryInsertMarker(int id);
-  bool WantsKeyframe(const Rigid3d& T_beam_camera, const std::vector<int>& inlier_ids) const;
+  bool TagRich(int markers_tracked) const;
+  bool WantsKeyframe(const Rigid3d& T_beam_camera, const std::vector<int>& inlier_ids,
+                     bool tag_rich) const;
   bool KeypointWantsKeyframe(const Rigid3d& T_beam_camera, int keypoints_used) const;
   void InsertKeyframe(int64_t frame_index, double timestamp, const Rigid3d& T_beam_camera,
                       const std::vector<MarkerObservation>& obs,
                       const std::vector<int>& outlier_ids, KeypointFeatures* features,
-                      const std::vector<int>& tracked_landmarks);
+                      const std::vector<int>& tracked_landmarks, bool tag_rich);
   // Mapped markers observed by each keyframe of `map` (the keypoint weights).
   std::vector<int> MarkersPerKeyframe(const BeamMap& map) const;
   void AddMarker(int id, const Rigid3d& T_beam_marker);
@@ -250,6 +271,7 @@ class MapBuilder {
   std::unique_ptr<KeypointMap> keypoints_;  // null when keypoints are off
   int frames_by_keypoints_ = 0;
   double keypoint_seconds_ = 0.0;
+  std::vector<int> pending_local_ba_;  // keyframes not yet in a local BA
 };
 
 }  // namespace kerf
