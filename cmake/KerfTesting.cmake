@@ -12,6 +12,10 @@ function(kerf_test name)
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 300)
   endif()
+  if(KERF_SANITIZE)
+    # ASan/UBSan run the same work 3-5 times slower.
+    math(EXPR ARG_TIMEOUT "${ARG_TIMEOUT} * 4")
+  endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} kerf_test_main kerf_warnings)
   gtest_discover_tests(${name}

@@ -64,9 +64,9 @@ Status OpenVideoFile(const std::string& path, const ImageSourceOptions& options,
   KERF_RETURN_IF_ERROR(options.Check().WithContext(path));
   cv::VideoCapture capture;
   try {
-    // FFmpeg first: CAP_ANY would try GStreamer and image-sequence readers
-    // on every file and log their failures.
-    if (!capture.open(path, cv::CAP_FFMPEG) && !capture.open(path, cv::CAP_ANY)) {
+    // FFmpeg, then GStreamer; never CAP_ANY: it also probes cameras (gphoto2
+    // scans USB, seconds per failed open, and leaks inside libgphoto2).
+    if (!capture.open(path, cv::CAP_FFMPEG) && !capture.open(path, cv::CAP_GSTREAMER)) {
       return Status::Error(path + ": not a video file OpenCV can read");
     }
   } catch (const cv::Exception& e) {
