@@ -689,7 +689,21 @@ Status MapBuilder::Finish(BeamMap* out, MappingReport* report) {
       bundle = keypoints_->MakeBundle(MarkersPerKeyframe(map));
     KERF_RETURN_IF_ERROR(
         BundleAdjust(global, &map, bundle ? &*bundle : nullptr, &r.global_ba).WithContext(what));
-    if (bundle) keypoints_->ApplyBundle(*bundle);
+    if (bundle) {
+      keypoints_->ApplyBundle(*bundle);
+      if (options_.final_markers_only_ba) {
+        // The keypoints have placed what only they connect; where tags
+        // constrain the geometry, the tags' corners (~0.1 px) decide it,
+        // not hundreds of ~1 px ORB points (keypoint-only keyframes are not
+        // in this problem and stay where the hybrid adjustment put them).
+        BundleAdjustmentSummary markers_only;
+        KERF_RETURN_IF_ERROR(BundleAdjust(global, &map, nullptr, &markers_only).WithContext(what));
+        r.global_ba.final_rms_px = markers_only.final_rms_px;
+        r.global_ba.num_outliers += markers_only.num_outliers;
+        r.global_ba.seconds += markers_only.seconds;
+        r.global_ba.iterations += markers_only.iterations;
+      }
+    }
     return Status::Ok();
   };
   KERF_RETURN_IF_ERROR(adjust("global bundle adjustment"));

@@ -127,6 +127,10 @@ struct MapBuilderOptions {
   }();
   // Global BA when mapping ends (refine_intrinsics off by default).
   BundleAdjustmentOptions global_ba;
+  // After the hybrid global BA (keypoints in), a markers-only global BA:
+  // keypoint-tracked poses connect the map, the tags' corners refine it.
+  // Measured on the jointed low-density beam (docs/benchmarks/mapping.md).
+  bool final_markers_only_ba = true;
 
   // Warped-map handling after the global BA: markers flagged by
   // AssessMapQuality are dropped and the BA re-run; Finish fails if more than
