@@ -33,6 +33,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/support/bench_clock.h"
 #include "mapstore/map_file.h"
 #include "server/markers/marker_detector.h"
 #include "server/slam/keypoint_map.h"
@@ -45,18 +46,8 @@
 namespace kerf {
 namespace {
 
-double ThreadCpuSeconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
-}
-
-std::string LoadAverage() {
-  std::ifstream in("/proc/loadavg");
-  std::string a, b, c;
-  in >> a >> b >> c;
-  return a + " " + b + " " + c;
-}
+using bench::LoadAverage;
+using bench::ThreadCpuSeconds;
 
 struct Frames {
   std::vector<int> index;

@@ -30,6 +30,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/support/bench_clock.h"
 #include "server/core/sample_stats.h"
 #include "server/markers/marker_detector.h"
 #include "server/slam/tracker.h"
@@ -298,12 +299,7 @@ std::string Fmt(const char* f, double x) {
   return buf;
 }
 
-std::string LoadAverage() {
-  std::ifstream in("/proc/loadavg");
-  std::string a, b, c;
-  in >> a >> b >> c;
-  return a + " " + b + " " + c;
-}
+using bench::LoadAverage;
 
 struct Row {
   std::string scene, detector;

@@ -39,6 +39,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/support/bench_clock.h"
 #include "server/core/tum_trajectory.h"
 #include "server/markers/marker_detector.h"
 #include "server/slam/bundle_adjustment.h"
@@ -55,23 +56,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-double ThreadCpuSeconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
-}
-double ProcessCpuSeconds() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
-         1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
-std::string LoadAverage() {
-  std::ifstream in("/proc/loadavg");
-  std::string a, b, c;
-  in >> a >> b >> c;
-  return a + " " + b + " " + c;
-}
+using bench::LoadAverage;
+using bench::ProcessCpuSeconds;
+using bench::ThreadCpuSeconds;
 
 // One rendered sequence: a scene and which of its frames are used.
 struct Config {
