@@ -1,5 +1,9 @@
 #include "server/service/pose_service.h"
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include <chrono>
 
 #include "idl/wire.h"
@@ -224,6 +228,9 @@ ReplyMsg PoseService::FinishMapping(const RequestMsg& r, ToolSession* tool) {
 }
 
 void PoseService::MappingLoop() {
+  // Finishing a map (global BA, mesh) runs below the tool pipelines, like
+  // the mapping sessions' workers (Linux: the nice value is per thread).
+  setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 10);
   while (true) {
     std::function<void()> job;
     {

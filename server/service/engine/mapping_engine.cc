@@ -1,5 +1,9 @@
 #include "server/service/engine/mapping_engine.h"
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -19,6 +23,8 @@
 
 namespace kerf::service {
 namespace {
+
+constexpr int kMappingNice = 10;
 
 std::string JsonEscape(const std::string& s) {
   std::string out;
@@ -167,6 +173,10 @@ class EngineMappingSession : public MappingSession {
 
   // Drains the queue until it is closed and empty.
   void WorkLoop() {
+    // Below the tool pipelines: on a small machine a mapping session must
+    // take the CPU the trackers leave, not delay their poses (Linux: the
+    // nice value is per thread).
+    setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), kMappingNice);
     while (true) {
       std::optional<Frame> frame = queue_.Pop(std::chrono::milliseconds(100));
       if (abandon_) return;
