@@ -18,6 +18,19 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev poppler-utils
   # interoperability tests (a second DDS implementation)
   libfastrtps-dev libfastcdr-dev fastddsgen
+  # fuzzing (libFuzzer with Debian's clang) and bounded CPU hogs for load tests
+  clang libclang-rt-14-dev stress-ng
+  # web view: embedded HTTP/WebSocket server, three.js served by kerfd, and a
+  # real headless browser for its tests
+  libcivetweb-dev libjs-three chromium chromium-driver python3-selenium
+  python3-websocket
+  # recording: compression of the bags' images and chunks
+  libzstd-dev liblz4-dev
+  # Python client (Debian's interpreter, /usr/bin/python3) and its tests
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib
+  python3-yaml
+  # C# binding of the C ABI (Mono), packaging (CPack .deb) and man pages
+  mono-mcs mono-runtime dpkg-dev fakeroot help2man
 )
 
 missing=()
