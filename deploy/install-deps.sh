@@ -21,9 +21,10 @@ PACKAGES=(
   # fuzzing (libFuzzer with Debian's clang) and bounded CPU hogs for load tests
   clang libclang-rt-14-dev stress-ng
   # web view: embedded HTTP/WebSocket server, three.js served by kerfd, and a
-  # real headless browser for its tests
-  libcivetweb-dev libjs-three chromium chromium-driver python3-selenium
-  python3-websocket
+  # real headless browser for its tests (civetweb loads OpenSSL as libssl.so:
+  # libssl-dev provides that name; python3-pil compares the screenshots)
+  libcivetweb-dev libssl-dev libwebsocketpp-dev libasio-dev libjs-three chromium chromium-driver python3-selenium
+  python3-websocket python3-pil
   # recording: compression of the bags' images and chunks
   libzstd-dev liblz4-dev
   # Python client (Debian's interpreter, /usr/bin/python3) and its tests

@@ -35,6 +35,25 @@ status_period_s: 1.0
 # and are saved with the map. false = markers only (less CPU per frame).
 mapping_keypoints: true
 
+# The workshop screen: a web app served by kerfd (3D view, AR view per tool
+# camera, status and requests), opened from a browser on any device with
+# nothing to install (docs/web.md). Off when this section is absent.
+web:
+  # host:port. Loopback by default: only this machine. Any other address
+  # (0.0.0.0, the workshop LAN) needs token_file; use TLS there too.
+  listen: 127.0.0.1:8080
+  # A file with the access token (one line, >= 16 characters, e.g.
+  # `openssl rand -hex 24 > /etc/kerf/web-token`). Open the page once as
+  # http(s)://HOST:PORT/?token=TOKEN (it then sets a cookie); scripts send
+  # "Authorization: Bearer TOKEN". Without it a client gets nothing (401).
+  token_file: ""
+  # TLS: PEM certificate (chain) and key; both or neither.
+  tls: {certificate: "", key: ""}
+  ar_fps: 15            # AR view frames per second per tool (JPEG, drawn off the tracking threads)
+  jpeg_quality: 80      # 1..100
+  ar_max_width: 1280    # AR frames wider than this are scaled down
+  max_clients: 8        # browsers at once; more are refused
+
 tools:
   # One pipeline (capture -> detect -> track -> publish) per tool, each on
   # its own threads.

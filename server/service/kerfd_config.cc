@@ -50,6 +50,44 @@ Status CheckKeys(const YAML::Node& node, const std::set<std::string>& known,
   return Status::Ok();
 }
 
+// `web:` (absent: the web view is off). `web: {}` serves on the defaults.
+Status ParseWebConfig(const YAML::Node& web, const std::string& top, const std::string& base_dir,
+                      WebConfig* w) {
+  if (!web) return Status::Ok();
+  const std::string where = top + "web.";
+  if (!web.IsMap() && !web.IsNull()) return Status::Error(top + "web: expected a mapping");
+  w->enabled = true;
+  if (web.IsNull()) return Status::Ok();
+  KERF_RETURN_IF_ERROR(
+      CheckKeys(web,
+                {"listen", "token_file", "tls", "assets", "three_js", "ar_fps", "jpeg_quality",
+                 "ar_max_width", "max_clients", "max_message_bytes", "send_timeout_s"},
+                where));
+  KERF_RETURN_IF_ERROR(Get(web, "listen", where, &w->listen));
+  KERF_RETURN_IF_ERROR(Get(web, "token_file", where, &w->token_file));
+  KERF_RETURN_IF_ERROR(Get(web, "assets", where, &w->assets));
+  KERF_RETURN_IF_ERROR(Get(web, "three_js", where, &w->three_js));
+  KERF_RETURN_IF_ERROR(Get(web, "ar_fps", where, &w->ar_fps));
+  KERF_RETURN_IF_ERROR(Get(web, "jpeg_quality", where, &w->jpeg_quality));
+  KERF_RETURN_IF_ERROR(Get(web, "ar_max_width", where, &w->ar_max_width));
+  KERF_RETURN_IF_ERROR(Get(web, "max_clients", where, &w->max_clients));
+  KERF_RETURN_IF_ERROR(Get(web, "max_message_bytes", where, &w->max_message_bytes));
+  KERF_RETURN_IF_ERROR(Get(web, "send_timeout_s", where, &w->send_timeout_s));
+  if (const YAML::Node tls = web["tls"]) {
+    if (!tls.IsMap()) return Status::Error(where + "tls: expected a mapping");
+    KERF_RETURN_IF_ERROR(CheckKeys(tls, {"certificate", "key"}, where + "tls."));
+    KERF_RETURN_IF_ERROR(Get(tls, "certificate", where + "tls.", &w->tls_certificate));
+    KERF_RETURN_IF_ERROR(Get(tls, "key", where + "tls.", &w->tls_key));
+  }
+  w->token_file = Resolve(base_dir, w->token_file);
+  w->tls_certificate = Resolve(base_dir, w->tls_certificate);
+  w->tls_key = Resolve(base_dir, w->tls_key);
+  w->assets = Resolve(base_dir, w->assets);
+  w->three_js = Resolve(base_dir, w->three_js);
+  const Status checked = w->Check();
+  return checked.ok() ? checked : Status::Error(top + checked.message());
+}
+
 }  // namespace
 
 int LogLevelFromName(const std::string& name) {
@@ -73,7 +111,7 @@ Status ParseKerfdConfig(const std::string& text, const std::string& name,
   const std::string top = name + ": ";
   KERF_RETURN_IF_ERROR(CheckKeys(root,
                                  {"server_id", "log_level", "dds", "ros2", "store",
-                                  "status_period_s", "mapping_keypoints", "tools"},
+                                  "status_period_s", "mapping_keypoints", "tools", "web"},
                                  top));
   KERF_RETURN_IF_ERROR(Get(root, "server_id", top, &c->server_id));
   KERF_RETURN_IF_ERROR(Get(root, "log_level", top, &c->log_level));
@@ -97,6 +135,7 @@ Status ParseKerfdConfig(const std::string& text, const std::string& name,
     if (c->domain < -1 || c->domain > 230) return Status::Error(where + "domain: must be 0..230");
     c->dds_config = Resolve(base_dir, c->dds_config);
   }
+  KERF_RETURN_IF_ERROR(ParseWebConfig(root["web"], top, base_dir, &c->web));
   const YAML::Node tools = root["tools"];
   if (!tools || !tools.IsSequence() || tools.size() == 0) {
     return Status::Error(top + "tools: expected a non-empty list");

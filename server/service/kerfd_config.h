@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "server/core/status.h"
+#include "server/service/web_config.h"
 
 namespace kerf::service {
 
@@ -39,6 +40,7 @@ struct KerfdConfig {
   double status_period_s = 1.0;
   bool mapping_keypoints = true;  // hybrid ORB keypoints in live mapping
   std::vector<ToolConfig> tools;
+  WebConfig web;  // `web:` (the workshop screen); off when the section is absent
 };
 
 // Relative paths in the file (store, dds config, sources, calibrations) are

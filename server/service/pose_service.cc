@@ -40,10 +40,24 @@ Status PoseService::AddTool(ToolSpec spec) {
     if (!r) return std::nullopt;
     return std::make_pair(r->beam_id, r->map_version);
   };
-  auto publish = [this](const PoseOut& pose) { return dds_.PublishPose(pose); };
+  auto publish = [this](const PoseOut& pose) {
+    const double published_at = dds_.PublishPose(pose);
+    for (ServiceObserver* o : observers_) o->OnPose(pose, published_at);
+    return published_at;
+  };
   tools_[id] = std::make_unique<ToolSession>(std::move(spec.session), std::move(spec.source),
                                              std::move(spec.tracker), publish, identify, log_);
   return Status::Ok();
+}
+
+void PoseService::AddObserver(ServiceObserver* observer) {
+  if (!running_ && observer) observers_.push_back(observer);
+}
+
+Status PoseService::PublishMesh(const BeamRecord& record) {
+  Status s = dds_.PublishMesh(record);
+  for (ServiceObserver* o : observers_) o->OnMesh(record);
+  return s;
 }
 
 Status PoseService::Start() {
@@ -52,7 +66,7 @@ Status PoseService::Start() {
   for (const auto& [id, tool] : tools_) ids.push_back(id);
   KERF_RETURN_IF_ERROR(dds_.Open(options_.dds, ids).WithContext("kerfd DDS"));
   for (const BeamRecord& r : catalog_->List()) {
-    Status s = dds_.PublishMesh(r);
+    Status s = PublishMesh(r);
     if (!s.ok()) Log(4, s.message());
   }
   stop_ = false;
@@ -87,6 +101,7 @@ void PoseService::Reply(const ReplyMsg& reply) {
   }
   Status s = dds_.PublishReply(reply);
   if (!s.ok()) Log(3, s.message());
+  for (ServiceObserver* o : observers_) o->OnReply(reply);
 }
 
 void PoseService::RequestLoop() {
@@ -99,6 +114,7 @@ void PoseService::RequestLoop() {
 }
 
 std::optional<ReplyMsg> PoseService::Handle(const RequestMsg& r) {
+  std::lock_guard<std::mutex> lock(handle_mutex_);
   Status valid = ValidateRequest(r);
   if (!valid.ok()) return ReplyTo(r, ReplyCode::kMalformed, valid.message());
   const auto kind = static_cast<RequestKind>(r.kind);
@@ -130,7 +146,7 @@ std::optional<ReplyMsg> PoseService::Handle(const RequestMsg& r) {
       if (!b->mesh) {
         return ReplyTo(r, ReplyCode::kNotAvailable, "beam '" + r.beam_id + "' has no mesh yet");
       }
-      Status s = dds_.PublishMesh(*b);
+      Status s = PublishMesh(*b);
       if (!s.ok()) return ReplyTo(r, ReplyCode::kFailed, s.message());
       ReplyMsg reply = ReplyTo(r, ReplyCode::kOk, "mesh published on kerf/beam_mesh");
       reply.map_version = b->map_version;
@@ -204,7 +220,7 @@ ReplyMsg PoseService::FinishMapping(const RequestMsg& r, ToolSession* tool) {
     record.beam_id = beam_id;
     BeamRecord stored;
     if (s.ok()) s = catalog_->Put(record, &stored);
-    if (s.ok()) s = dds_.PublishMesh(stored);
+    if (s.ok()) s = PublishMesh(stored);
     if (!s.ok()) {
       reply =
           ReplyTo(r, ReplyCode::kFailed, "finishing the map of '" + beam_id + "': " + s.message());
@@ -260,6 +276,7 @@ void PoseService::StatusLoop() {
     st.tools = Snapshots();
     Status s = dds_.PublishStatus(st);
     if (!s.ok()) Log(4, s.message());
+    for (ServiceObserver* o : observers_) o->OnStatus(st);
     // Between samples, keep the liveliness lease renewed (a long status
     // period must not look like a dead server).
     const auto next = std::chrono::steady_clock::now() +

@@ -24,6 +24,7 @@
 #include "server/service/mapping_backend.h"
 #include "server/service/requests.h"
 #include "server/service/service_dds.h"
+#include "server/service/service_observer.h"
 #include "server/service/tool_session.h"
 
 namespace kerf::service {
@@ -51,6 +52,9 @@ class PoseService {
 
   // Before Start(). Tool ids must be valid and unique.
   Status AddTool(ToolSpec spec);
+  // Before Start(): also tells `observer` (not owned; outlives Stop()) every
+  // pose, mesh, reply and status (service_observer.h).
+  void AddObserver(ServiceObserver* observer);
   // Opens DDS, publishes every stored beam's mesh, starts the tools and the
   // request, status and mapping threads.
   Status Start();
@@ -59,6 +63,7 @@ class PoseService {
 
   // The reply a request gets (synchronous part); finish-mapping replies
   // come later from the mapping worker and this returns nullopt for them.
+  // Thread-safe: DDS requests and the web view's come from different threads.
   std::optional<ReplyMsg> Handle(const RequestMsg& request);
 
   std::vector<ToolSnapshot> Snapshots() const;
@@ -77,6 +82,9 @@ class PoseService {
   LogFn log_;
   ServiceDds dds_;
   std::map<std::string, std::unique_ptr<ToolSession>> tools_;
+  std::vector<ServiceObserver*> observers_;
+  std::mutex handle_mutex_;                      // one request at a time, whichever client sent it
+  Status PublishMesh(const BeamRecord& record);  // DDS + observers
 
   std::atomic<bool> running_{false};
   std::atomic<bool> stop_{false};

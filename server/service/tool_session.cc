@@ -128,6 +128,7 @@ void ToolSession::ProcessLoop() {
       out.beam_id = mapping_beam;
       out.frame_seq = frame->seq;
       out.exposure_time = frame->exposure_time;
+      out.image = frame->payload;
       out.result.state = kTrackingMapping;
       const double published_at = publish_ ? publish_(out) : wire::NowUnixSeconds();
       latency_.Add(published_at, published_at - frame->exposure_time);
@@ -165,6 +166,7 @@ void ToolSession::ProcessLoop() {
         out.tool_id = options_.tool_id;
         out.frame_seq = frame->seq;
         out.exposure_time = frame->exposure_time;
+        out.image = frame->payload;
         out.result.state = kTrackingRelocalizing;
         out.result.markers_used = 0;
         const double published_at = publish_ ? publish_(out) : wire::NowUnixSeconds();
@@ -195,6 +197,7 @@ void ToolSession::ProcessLoop() {
     out.tool_id = options_.tool_id;
     out.frame_seq = frame->seq;
     out.exposure_time = frame->exposure_time;
+    out.image = frame->payload;
     const double published_at = publish_ ? publish_(out) : wire::NowUnixSeconds();
     latency_.Add(published_at, published_at - frame->exposure_time);
     std::lock_guard<std::mutex> lock(mutex_);

@@ -41,6 +41,9 @@ struct PoseOut {
   uint64_t frame_seq = 0;
   double exposure_time = 0.0;
   TrackResult result;
+  // The frame's image (image sources; null for pose-only ones): shared, not
+  // copied, for in-process observers such as the web view's AR stream.
+  std::shared_ptr<const void> image;
 };
 
 // Camera states, as kerf CAMERA_* (idl/kerf.idl).

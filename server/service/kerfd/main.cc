@@ -8,6 +8,7 @@
 #include <csignal>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 
 #include "server/core/calibration_io.h"
 #include "server/reconstruct/beam_reconstruction.h"
@@ -19,6 +20,8 @@
 #include "server/service/log.h"
 #include "server/service/pose_service.h"
 #include "server/service/tool_factory.h"
+#include "server/web/store_tags.h"
+#include "server/web/web_server.h"
 #include "tools/synth/synthetic_image_source.h"
 
 namespace {
@@ -91,7 +94,9 @@ int Run(int argc, char** argv) {
   mapping_options.keypoints = config.mapping_keypoints;
   mapping_options.reconstruct = ReconstructMappedBeam;
   auto mapping = std::make_shared<MappingEngine>(mapping_options);
-  auto images = [&store_root, &mapping](const ToolConfig& t, ToolSpec* spec) -> kerf::Status {
+  std::map<std::string, kerf::Camera> cameras;  // image tools (the web view's AR)
+  auto images = [&store_root, &mapping, &cameras](const ToolConfig& t,
+                                                  ToolSpec* spec) -> kerf::Status {
     if (t.calibration.empty())
       return kerf::Status::Error("calibration: missing (image sources need one)");
     if (store_root.empty())
@@ -99,6 +104,7 @@ int Run(int argc, char** argv) {
     kerf::Camera camera;
     KERF_RETURN_IF_ERROR(kerf::ReadCalibration(t.calibration, &camera));
     mapping->AddTool(t.tool_id, MappingTool{camera, t.family, t.tag_size});
+    cameras[t.tool_id] = camera;
     spec->source = MakeImageFrameSource(t.source, t.fps, t.preload);
     // A preloaded replay loops from memory: no pause at its end (a file that
     // ended is otherwise reopened after reopen_delay_s).
@@ -161,6 +167,35 @@ int Run(int argc, char** argv) {
       return 2;
     }
   }
+  // The workshop screen (`web:`), bound before the service starts so a busy
+  // port stops kerfd at once.
+  std::unique_ptr<kerf::web::WebServer> web;
+  if (config.web.enabled) {
+    kerf::web::WebBackend backend;
+    backend.handle = [&service](const RequestMsg& r) { return service.Handle(r); };
+    backend.beams = [&catalog] { return catalog->List(); };
+    backend.tags = [store_root](const std::string& beam, uint32_t version,
+                                std::vector<kerf::web::TagCorners>* tags) {
+      return kerf::web::LoadStoreTags(store_root, beam, version, tags);
+    };
+    s = kerf::web::WebServer::Create(config.web, {config.server_id, KERF_VERSION},
+                                     std::move(backend), log, &web);
+    if (!s.ok()) {
+      logger.Log(3, config_path + ": " + s.message());
+      return 2;
+    }
+    for (const ToolConfig& t : config.tools) {
+      const auto cam = cameras.find(t.tool_id);
+      web->AddTool(t.tool_id,
+                   cam == cameras.end() ? std::nullopt : std::optional<kerf::Camera>(cam->second));
+    }
+    service.AddObserver(web.get());
+    s = web->Start();
+    if (!s.ok()) {
+      logger.Log(3, s.message());
+      return 1;
+    }
+  }
   s = service.Start();
   if (!s.ok()) {
     logger.Log(3, s.message());
@@ -180,6 +215,7 @@ int Run(int argc, char** argv) {
   logger.Log(6, sig > 0 ? std::string("signal ") + strsignal(sig) + ": shutting down"
                         : std::string("run time over: shutting down"));
   sd_notify(0, "STOPPING=1");
+  if (web) web->Stop();  // first: its requests call into the service
   service.Stop();
   return 0;
 }
