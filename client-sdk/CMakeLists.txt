@@ -2,7 +2,7 @@
 # SHARED library with only Cyclone DDS as a runtime dependency. Installed with
 # the CMake package config (find_package(Kerf) -> Kerf::kerf_client).
 find_package(CycloneDDS 0.10 REQUIRED)
-add_library(kerf_client SHARED client.cc predict.cc kerf_client_c.cc)
+add_library(kerf_client SHARED client.cc predict.cc one_euro_filter.cc kerf_client_c.cc)
 target_include_directories(kerf_client PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
@@ -12,7 +12,7 @@ set_target_properties(kerf_client PROPERTIES
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
   CXX_VISIBILITY_PRESET default)
 set_property(GLOBAL APPEND PROPERTY KERF_EXPORT_TARGETS kerf_client)
-install(FILES client.h kerf_client.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/client-sdk)
+install(FILES client.h kerf_client.h one_euro_filter.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/client-sdk)
 
 # Examples built in the tree (not installed): the monitor.
 add_subdirectory(examples/monitor)

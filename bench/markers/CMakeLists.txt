@@ -7,5 +7,5 @@ endif()
 # The evaluation on rendered sequences of the synthetic workshop (tools/synth).
 if(TARGET kerf_synth)
   add_executable(bench_marker_eval bench_marker_eval.cc)
-  target_link_libraries(bench_marker_eval PRIVATE kerf_synth kerf_markers kerf_slam kerf_warnings)
+  target_link_libraries(bench_marker_eval PRIVATE kerf_synth kerf_markers kerf_warnings)
 endif()

@@ -8,7 +8,7 @@
 // error RMS / p95 against the renderer's exact corners, and thread CPU time
 // per 1280x720 frame (median / p95), full frame and ROI mode (regions around
 // the true corners shifted by 3 px, one region per tag merged only when
-// compact, as server/slam/tracker.cc does). The reference detectors
+// compact, as server/tracking/tracker.cc does). The reference detectors
 // (libapriltag 36h11, OpenCV ArUco 4x4_1000) are also timed on the very same
 // STag frames.
 //
@@ -33,7 +33,6 @@
 #include "bench/support/bench_clock.h"
 #include "server/core/sample_stats.h"
 #include "server/markers/marker_detector.h"
-#include "server/slam/tracker.h"
 #include "tools/synth/scene.h"
 #include "tools/synth/scene_renderer.h"
 #include "tools/synth/sequence.h"

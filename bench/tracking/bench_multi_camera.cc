@@ -38,7 +38,7 @@
 
 #include "bench/tracking/rendered_clip.h"
 #include "server/core/sample_stats.h"
-#include "server/slam/tracker.h"
+#include "server/tracking/tracker.h"
 
 namespace kerf::bench {
 namespace {

@@ -18,8 +18,8 @@
 #include "server/core/sample_stats.h"
 #include "server/markers/marker_detector.h"
 #include "server/markers/stag_detector.h"
-#include "server/slam/multi_marker_pnp.h"
-#include "server/slam/tracker.h"
+#include "server/tracking/multi_marker_pnp.h"
+#include "server/tracking/tracker.h"
 
 namespace kerf {
 namespace {

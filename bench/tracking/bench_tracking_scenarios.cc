@@ -26,8 +26,8 @@
 #include <vector>
 
 #include "server/markers/marker_detector.h"
-#include "server/slam/pose_evaluation.h"
-#include "server/slam/tracker.h"
+#include "server/tracking/pose_evaluation.h"
+#include "server/tracking/tracker.h"
 #include "tools/synth/ground_truth_map.h"
 #include "tools/synth/scene.h"
 #include "tools/synth/scene_renderer.h"

@@ -87,36 +87,35 @@ std::vector<MarkerDetection> DetectInEachRegion(MarkerDetector* detector, const 
   return out;
 }
 
-std::vector<cv::Rect> MergeRegions(const std::vector<cv::Rect>& regions,
-                                   const cv::Size& image_size) {
-  const cv::Rect bounds(0, 0, image_size.width, image_size.height);
-  std::vector<cv::Rect> merged;
-  for (const cv::Rect& r : regions) {
-    const cv::Rect c = r & bounds;
-    if (c.area() > 0) merged.push_back(c);
-  }
+namespace {
+
+// The one region-merging loop: merges the first pair for which
+// `merge_pair(a, b)` holds into its bounding box, and starts over, until no
+// pair qualifies.
+template <typename MergePair>
+void MergePairsWhile(std::vector<cv::Rect>* regions, MergePair merge_pair) {
   bool changed = true;
   while (changed) {
     changed = false;
-    for (size_t i = 0; i < merged.size() && !changed; ++i) {
-      for (size_t j = i + 1; j < merged.size(); ++j) {
-        if ((merged[i] & merged[j]).area() > 0) {
-          merged[i] = merged[i] | merged[j];
-          merged.erase(merged.begin() + static_cast<long>(j));
+    for (size_t i = 0; i < regions->size() && !changed; ++i) {
+      for (size_t j = i + 1; j < regions->size(); ++j) {
+        if (merge_pair((*regions)[i], (*regions)[j])) {
+          (*regions)[i] = (*regions)[i] | (*regions)[j];
+          regions->erase(regions->begin() + static_cast<long>(j));
           changed = true;
           break;
         }
       }
     }
   }
-  return merged;
 }
 
-std::vector<cv::Rect> RegionsAroundQuads(
-    const std::vector<std::array<Eigen::Vector2d, 4>>& predicted_quads, const cv::Size& image_size,
-    double margin) {
+// Each quad's bounding box grown by `margin` times its larger side (+ 2 px),
+// clipped to the image; quads wholly outside are dropped.
+std::vector<cv::Rect> QuadBoxes(const std::vector<std::array<Eigen::Vector2d, 4>>& quads,
+                                const cv::Size& image_size, double margin) {
   std::vector<cv::Rect> regions;
-  for (const auto& q : predicted_quads) {
+  for (const auto& q : quads) {
     Eigen::Vector2d lo = q[0], hi = q[0];
     for (const Eigen::Vector2d& p : q) {
       lo = lo.cwiseMin(p);
@@ -133,7 +132,40 @@ std::vector<cv::Rect> RegionsAroundQuads(
     const int iy1 = static_cast<int>(std::min<double>(image_size.height, y1));
     if (ix1 > ix0 && iy1 > iy0) regions.emplace_back(ix0, iy0, ix1 - ix0, iy1 - iy0);
   }
-  return MergeRegions(regions, image_size);
+  return regions;
+}
+
+}  // namespace
+
+std::vector<cv::Rect> MergeRegions(const std::vector<cv::Rect>& regions,
+                                   const cv::Size& image_size) {
+  const cv::Rect bounds(0, 0, image_size.width, image_size.height);
+  std::vector<cv::Rect> merged;
+  for (const cv::Rect& r : regions) {
+    const cv::Rect c = r & bounds;
+    if (c.area() > 0) merged.push_back(c);
+  }
+  MergePairsWhile(&merged, [](const cv::Rect& a, const cv::Rect& b) { return (a & b).area() > 0; });
+  return merged;
+}
+
+std::vector<cv::Rect> RegionsAroundQuads(
+    const std::vector<std::array<Eigen::Vector2d, 4>>& predicted_quads, const cv::Size& image_size,
+    double margin) {
+  return MergeRegions(QuadBoxes(predicted_quads, image_size, margin), image_size);
+}
+
+std::vector<cv::Rect> CompactRegions(const std::vector<std::array<Eigen::Vector2d, 4>>& quads,
+                                     const cv::Size& image_size, double margin, double max_waste) {
+  // One region per quad (merging every overlapping pair, as RegionsAroundQuads
+  // does, snowballs into the whole image on a beam seen along its length);
+  // then merge pairs only while the merged box wastes little area.
+  std::vector<cv::Rect> regions = QuadBoxes(quads, image_size, margin);
+  MergePairsWhile(&regions, [max_waste](const cv::Rect& a, const cv::Rect& b) {
+    const double covered = a.area() + b.area() - (a & b).area();
+    return (a | b).area() <= max_waste * covered;
+  });
+  return regions;
 }
 
 cv::Mat ToGray8(const cv::Mat& image) {

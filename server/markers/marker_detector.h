@@ -150,6 +150,15 @@ std::vector<cv::Rect> RegionsAroundQuads(
 std::vector<cv::Rect> MergeRegions(const std::vector<cv::Rect>& regions,
                                    const cv::Size& image_size);
 
+// ROI regions for DetectInEachRegion: one box per predicted quad (grown as in
+// RegionsAroundQuads), merged only where the merged box is at most
+// `max_waste` times the area the two cover (>= 1); boxes may overlap. Fewer
+// detector calls against fewer pixels than RegionsAroundQuads' merging of
+// every overlapping pair when many tags line up along a beam.
+std::vector<cv::Rect> CompactRegions(const std::vector<std::array<Eigen::Vector2d, 4>>& quads,
+                                     const cv::Size& image_size, double margin,
+                                     double max_waste = 1.25);
+
 // A gray 8-bit view of `image` (converted when it is BGR/BGRA; shared
 // otherwise). Empty for unsupported types.
 cv::Mat ToGray8(const cv::Mat& image);

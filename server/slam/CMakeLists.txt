@@ -1,4 +1,4 @@
-# Layer 2: mapping, tracking/relocalization, bundle adjustment (Ceres).
+# Layer 2: mapping, relocalization, bundle adjustment (Ceres).
 find_package(Ceres 2.1 REQUIRED)
 kerf_module(kerf_slam
   PUBLIC_LIBS kerf_core kerf_markers kerf_mapformat kerf_tslam_io

@@ -2,8 +2,6 @@
 
 #include <algorithm>
 
-#include "server/slam/tracker.h"
-
 namespace kerf {
 
 MappingDetection::MappingDetection(MarkerDetector* detector, MappingDetectionOptions options)

@@ -24,7 +24,7 @@ struct MappingDetectionOptions {
   // Region around each tag of the previous frame, times the tag's larger
   // side on every side: 0.5 re-finds a tag that moved by half its size.
   double roi_margin = 0.5;
-  double roi_merge_max_waste = 1.25;  // CompactRegions (tracker.h)
+  double roi_merge_max_waste = 1.25;  // CompactRegions (marker_detector.h)
   int min_tags_for_roi = 4;           // fewer found last frame: search in full
   // Fewer of the previous frame's tags re-found than this share: the same
   // frame is searched again in full (fast turn, occlusion, a jump).

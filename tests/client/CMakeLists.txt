@@ -4,6 +4,8 @@ kerf_test(client_predict_test SOURCES predict_test.cc
   LIBS kerf_client Eigen3::Eigen LABEL unit TIMEOUT 30)
 # predict.h is internal to the SDK's build: the test compiles its .cc too.
 target_sources(client_predict_test PRIVATE ${PROJECT_SOURCE_DIR}/client-sdk/predict.cc)
+kerf_test(client_one_euro_filter_test SOURCES one_euro_filter_test.cc
+  LIBS kerf_client Eigen3::Eigen LABEL unit TIMEOUT 30)
 kerf_test(client_c_abi_test SOURCES ../service/loopback_env.cc c_abi_test.cc
   LIBS kerf_client kerf_service LABEL integration TIMEOUT 60)
 # find_package(Kerf) from an installed build: a separate consumer project.

@@ -1,4 +1,4 @@
-#include "server/slam/overlay.h"
+#include "server/tracking/overlay.h"
 
 #include <gtest/gtest.h>
 
@@ -84,13 +84,13 @@ TEST(Overlay, DrawsVisibleContoursThroughTheLens) {
     return false;
   };
   // Top edges (z = +0.05): midpoints of the four.
-  EXPECT_TRUE(painted_near({0.15, -0.05, 0.05}, options.contour_color));
-  EXPECT_TRUE(painted_near({0.15, 0.05, 0.05}, options.contour_color));
-  EXPECT_TRUE(painted_near({0.0, 0.0, 0.05}, options.contour_color));
-  EXPECT_TRUE(painted_near({0.3, 0.0, 0.05}, options.contour_color));
+  EXPECT_TRUE(painted_near({0.15, -0.05, 0.05}, options.contours.color));
+  EXPECT_TRUE(painted_near({0.15, 0.05, 0.05}, options.contours.color));
+  EXPECT_TRUE(painted_near({0.0, 0.0, 0.05}, options.contours.color));
+  EXPECT_TRUE(painted_near({0.3, 0.0, 0.05}, options.contours.color));
   // Bottom edges (both faces turned away) are hidden.
-  EXPECT_FALSE(painted_near({0.15, -0.05, -0.05}, options.contour_color));
-  EXPECT_FALSE(painted_near({0.0, 0.0, -0.05}, options.contour_color));
+  EXPECT_FALSE(painted_near({0.15, -0.05, -0.05}, options.contours.color));
+  EXPECT_FALSE(painted_near({0.0, 0.0, -0.05}, options.contours.color));
   // The tag's outline, not its centre.
   EXPECT_TRUE(painted_near({0.15, 0.01, 0.05}, options.tag_color));
   EXPECT_FALSE(painted_near({0.15, 0.0, 0.05}, options.tag_color));

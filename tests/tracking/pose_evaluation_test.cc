@@ -1,4 +1,4 @@
-#include "server/slam/pose_evaluation.h"
+#include "server/tracking/pose_evaluation.h"
 
 #include <gtest/gtest.h>
 

@@ -6,7 +6,7 @@
 #include <memory>
 
 #include "server/markers/marker_detector.h"
-#include "server/slam/tracker.h"
+#include "server/tracking/tracker.h"
 #include "tools/synth/ground_truth_map.h"
 #include "tools/synth/scene.h"
 #include "tools/synth/scene_renderer.h"

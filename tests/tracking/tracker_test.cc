@@ -1,9 +1,8 @@
-#include "server/slam/tracker.h"
+#include "server/tracking/tracker.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <random>
 #include <thread>
 
 #include "tests/tracking/tool_sequence.h"
@@ -351,29 +350,6 @@ TEST(Tracker, StateNames) {
   }
   TrackingState unused;
   EXPECT_FALSE(TrackingStateFromString("tracked", &unused));
-}
-
-TEST(OneEuroPoseFilter, SmoothsJitterAndFollowsMotion) {
-  OneEuroPoseFilter filter;
-  std::mt19937 rng(3);
-  std::normal_distribution<double> noise(0.0, 0.0005);
-  double raw = 0, filtered = 0;
-  for (int i = 0; i < 300; ++i) {
-    Rigid3d T = Rigid3d::Identity();
-    T.translation() = Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
-    const Rigid3d F = filter.Filter(T, i / 30.0);
-    if (i > 30) {
-      raw += T.translation().norm();
-      filtered += F.translation().norm();
-    }
-  }
-  EXPECT_LT(filtered, 0.5 * raw);
-  // A step of 5 cm: within half a second the filter is within 1 mm.
-  Rigid3d step = Rigid3d::Identity();
-  step.translation() = Eigen::Vector3d(0.05, 0, 0);
-  Rigid3d F;
-  for (int i = 300; i < 315; ++i) F = filter.Filter(step, i / 30.0);
-  EXPECT_LT((F.translation() - step.translation()).norm(), 1e-3);
 }
 
 }  // namespace

@@ -24,7 +24,7 @@
 #include "server/core/image_source.h"
 #include "server/core/sample_stats.h"
 #include "server/markers/marker_detector.h"
-#include "server/slam/tracker.h"
+#include "server/tracking/tracker.h"
 #include "tools/kerf/commands.h"
 
 namespace kerf::cli {

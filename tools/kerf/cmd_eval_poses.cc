@@ -1,5 +1,5 @@
 // `kerf eval poses`: the paper's fabrication metrics of an estimated
-// trajectory against ground truth (server/slam/pose_evaluation.h), as JSON and
+// trajectory against ground truth (server/tracking/pose_evaluation.h), as JSON and
 // PNG plots. Parsing and formatting only.
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -7,7 +7,7 @@
 #include <string>
 
 #include "server/core/atomic_file.h"
-#include "server/slam/pose_evaluation.h"
+#include "server/tracking/pose_evaluation.h"
 #include "tools/kerf/commands.h"
 
 namespace kerf::cli {

@@ -1,5 +1,5 @@
 // `kerf track`: track a camera against a stored beam map, frame by frame
-// (server/slam/tracker.h), writing T_beam_camera per tracked frame as TUM with
+// (server/tracking/tracker.h), writing T_beam_camera per tracked frame as TUM with
 // Kerf's extra columns, latency statistics and an optional AR overlay video.
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -23,8 +23,8 @@
 #include "server/core/triangle_mesh.h"
 #include "server/core/tum_trajectory.h"
 #include "server/markers/marker_detector.h"
-#include "server/slam/overlay.h"
-#include "server/slam/tracker.h"
+#include "server/tracking/overlay.h"
+#include "server/tracking/tracker.h"
 #include "tools/kerf/commands.h"
 
 namespace kerf::cli {

@@ -1,9 +1,10 @@
 # kerf-monitor: a client that draws the beam's contours and the tool cameras
 # in a 3D view (PNG frames / a video; a window with --show when highgui and
-# DISPLAY are there). Uses the engine's contour projection (server/slam/overlay.h).
+# DISPLAY are there). Needs only the SDK and core (the contour projection,
+# server/core/mesh_contours.h).
 add_executable(kerf_monitor monitor.cc monitor_view.cc)
 set_target_properties(kerf_monitor PROPERTIES OUTPUT_NAME kerf-monitor)
-target_link_libraries(kerf_monitor PRIVATE kerf_client kerf_slam kerf_core CLI11::CLI11
+target_link_libraries(kerf_monitor PRIVATE kerf_client kerf_core CLI11::CLI11
   nlohmann_json::nlohmann_json kerf_warnings)
 find_package(OpenCV QUIET COMPONENTS highgui)
 if(TARGET opencv_highgui)

@@ -70,12 +70,7 @@ void DrawSegment(const View& view, const Eigen::Vector3d& a_beam, const Eigen::V
 cv::Mat DrawFrame(const DrawStyle& style, const View& view, const MeshContours* contours,
                   const std::vector<ToolMark>& tools, const std::string& title) {
   cv::Mat image(view.camera.height, view.camera.width, CV_8UC3, style.background);
-  if (contours) {
-    OverlayOptions o = style.contours;
-    o.draw_tags = false;
-    o.draw_status = false;
-    DrawMeshContours(o, view.camera, view.T_beam_view, *contours, &image);
-  }
+  if (contours) DrawMeshContours(style.contours, view.camera, view.T_beam_view, *contours, &image);
   for (const ToolMark& t : tools) {
     const cv::Scalar color = t.tracked ? style.frustum_color : style.lost_color;
     const std::vector<Eigen::Vector3d> f = FrustumPoints(style, t.T_beam_camera);

@@ -1,6 +1,7 @@
 // The monitor's picture: a virtual camera looking at the beam, the beam's
-// outer contours (server/slam/overlay.h: boundary and crease edges, projected
-// through the camera model) and each tool camera as a frustum at its pose.
+// outer contours (server/core/mesh_contours.h: boundary and crease edges,
+// projected through the camera model) and each tool camera as a frustum at
+// its pose.
 // Pure drawing, no DDS: monitor.cc feeds it what kerf::Client receives.
 #pragma once
 
@@ -11,8 +12,8 @@
 
 #include "server/core/camera.h"
 #include "server/core/geometry.h"
+#include "server/core/mesh_contours.h"
 #include "server/core/triangle_mesh.h"
-#include "server/slam/overlay.h"
 
 namespace kerf::monitor {
 
@@ -42,7 +43,7 @@ struct DrawStyle {
   double frustum_depth_m = 0.08;    // drawn size of a tool camera
   double frustum_half_fov_x = 0.7;  // tan of half the nominal fields of view
   double frustum_half_fov_y = 0.45;
-  OverlayOptions contours;  // beam contour colour and thickness
+  ContourStyle contours;  // beam contour colour and thickness
 };
 
 // The frustum of a tool camera in the beam frame: apex (camera centre), then

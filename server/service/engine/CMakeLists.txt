@@ -3,4 +3,4 @@
 # without the engine layers.
 kerf_module(kerf_service_engine
   PUBLIC_LIBS kerf_service kerf_core
-  PRIVATE_LIBS kerf_markers kerf_slam kerf_mapstore kerf_idl)
+  PRIVATE_LIBS kerf_markers kerf_slam kerf_tracking kerf_mapstore kerf_idl)

@@ -9,7 +9,7 @@
 #include "mapstore/store/map_store.h"
 #include "server/core/image_source.h"
 #include "server/markers/marker_detector.h"
-#include "server/slam/tracker.h"
+#include "server/tracking/tracker.h"
 
 namespace kerf::service {
 namespace {

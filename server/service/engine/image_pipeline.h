@@ -1,6 +1,6 @@
 // The real engine behind the service's seams: camera/video/folder sources
 // (server/core/image_source.h) as FrameSource, the marker tracker
-// (server/slam/tracker.h) as FrameTracker, and the per-beam store
+// (server/tracking/tracker.h) as FrameTracker, and the per-beam store
 // (mapstore/store/map_store.h) loaded into the service's catalogue. Kept in
 // its own library (kerf_service_engine) so kerf_service and its tests do not
 // depend on the engine layers; kerfd links both.

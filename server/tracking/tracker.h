@@ -18,7 +18,8 @@
 //        kLost        no pose passed the checks; T_beam_camera is not valid.
 //
 // No smoothing: the reported pose is the estimate of this frame. Clients who
-// want a smoother (and slightly lagging) pose can run OneEuroPoseFilter.
+// want a smoother (and slightly lagging) pose can run the SDK's
+// OneEuroPoseFilter (client-sdk/one_euro_filter.h).
 //
 // Threading: one Tracker per tool camera, used from one thread at a time. Any
 // number of trackers may share one `std::shared_ptr<const BeamMap>`: the map is
@@ -39,8 +40,8 @@
 #include "server/core/status.h"
 #include "server/markers/marker_detection.h"
 #include "server/markers/marker_detector.h"
-#include "server/slam/multi_marker_pnp.h"
-#include "server/slam/pose_covariance.h"
+#include "server/tracking/multi_marker_pnp.h"
+#include "server/tracking/pose_covariance.h"
 
 namespace kerf {
 
@@ -175,42 +176,6 @@ class Tracker {
   TrackingState last_state_ = TrackingState::kLost;
   int64_t frame_count_ = 0;
   int64_t frames_since_full_ = 0;
-};
-
-// ROI regions around predicted quads (each grown by `margin` times its larger
-// side), merged only where the merged box is at most `max_waste` times the
-// area the two cover; may overlap.
-std::vector<cv::Rect> CompactRegions(const std::vector<std::array<Eigen::Vector2d, 4>>& quads,
-                                     const cv::Size& image_size, double margin,
-                                     double max_waste = 1.25);
-
-// The one-euro filter (Casiez et al., CHI 2012) on poses, for clients that
-// prefer less jitter to zero lag: a low-pass whose cut-off rises with speed,
-// so slow motion is smoothed and fast motion follows with little lag.
-// Translation is filtered per axis; rotation by slerp toward the new sample.
-// Not used by the tracker itself.
-struct OneEuroOptions {
-  double min_cutoff_hz = 1.0;      // cut-off at rest: lower = smoother, more lag
-  double beta_translation = 20.0;  // cut-off rise per m/s of speed (Hz·s/m)
-  double beta_rotation = 2.0;      // cut-off rise per rad/s of turn rate (Hz·s/rad)
-  double derivative_cutoff_hz = 1.0;
-};
-
-class OneEuroPoseFilter {
- public:
-  explicit OneEuroPoseFilter(OneEuroOptions options = {}) : options_(options) {}
-  // Filters a pose at `timestamp` (seconds, increasing); the first sample
-  // passes through unchanged.
-  Rigid3d Filter(const Rigid3d& T, double timestamp);
-  void Reset() { initialized_ = false; }
-
- private:
-  OneEuroOptions options_;
-  bool initialized_ = false;
-  double last_time_ = 0.0;
-  Rigid3d state_ = Rigid3d::Identity();
-  double speed_t_ = 0.0;  // filtered translational speed (m/s)
-  double speed_r_ = 0.0;  // filtered angular speed (rad/s)
 };
 
 }  // namespace kerf

@@ -37,7 +37,7 @@
 #include "server/core/geometry.h"
 #include "server/core/status.h"
 #include "server/markers/marker_detection.h"
-#include "server/slam/pose_covariance.h"
+#include "server/tracking/pose_covariance.h"
 
 namespace kerf {
 
@@ -91,7 +91,7 @@ struct MultiMarkerPnpResult {
   std::vector<int> outlier_marker_ids;  // markers the pose does not explain
   int num_inlier_corners = 0;
   double rms_px = 0.0;  // RMS corner reprojection error over the inliers
-  // Covariance of T_beam_camera, convention of server/slam/pose_covariance.h:
+  // Covariance of T_beam_camera, convention of server/tracking/pose_covariance.h:
   // (tx, ty, tz, rx, ry, rz) in the beam frame.
   Matrix6d covariance = Matrix6d::Zero();
   double pixel_sigma = 0.0;  // noise used for the covariance

@@ -1,4 +1,4 @@
-#include "server/slam/pose_covariance.h"
+#include "server/tracking/pose_covariance.h"
 
 #include <ceres/jet.h>
 

@@ -1,4 +1,4 @@
-#include "server/slam/multi_marker_pnp.h"
+#include "server/tracking/multi_marker_pnp.h"
 
 #include <ceres/jet.h>
 

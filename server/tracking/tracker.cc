@@ -1,4 +1,4 @@
-#include "server/slam/tracker.h"
+#include "server/tracking/tracker.h"
 
 #include <algorithm>
 #include <chrono>
@@ -23,36 +23,6 @@ bool NearPrior(const TrackerOptions& o, const Rigid3d& T, const Rigid3d& prior) 
 }
 
 }  // namespace
-
-std::vector<cv::Rect> CompactRegions(const std::vector<std::array<Eigen::Vector2d, 4>>& quads,
-                                     const cv::Size& image_size, double margin, double max_waste) {
-  // One region per quad (RegionsAroundQuads merges overlapping ones into
-  // their bounding box, which on a beam seen along its length snowballs into
-  // the whole image); then merge pairs only while the merged box wastes
-  // little area.
-  std::vector<cv::Rect> regions;
-  for (const auto& q : quads) {
-    const std::vector<cv::Rect> one = RegionsAroundQuads({q}, image_size, margin);
-    regions.insert(regions.end(), one.begin(), one.end());
-  }
-  bool merged = true;
-  while (merged) {
-    merged = false;
-    for (size_t a = 0; a < regions.size() && !merged; ++a) {
-      for (size_t b = a + 1; b < regions.size() && !merged; ++b) {
-        const cv::Rect u = regions[a] | regions[b];
-        const double covered =
-            regions[a].area() + regions[b].area() - (regions[a] & regions[b]).area();
-        if (u.area() <= max_waste * covered) {
-          regions[a] = u;
-          regions.erase(regions.begin() + b);
-          merged = true;
-        }
-      }
-    }
-  }
-  return regions;
-}
 
 const char* ToString(TrackingState state) {
   switch (state) {
@@ -368,38 +338,6 @@ TrackingResult Tracker::ProcessImage(const cv::Mat& image, double timestamp) {
   last_state_ = r.state;
   ++frame_count_;
   return r;
-}
-
-Rigid3d OneEuroPoseFilter::Filter(const Rigid3d& T, double timestamp) {
-  if (!initialized_ || !(timestamp > last_time_)) {
-    // First sample, or time went backwards: restart from this sample.
-    initialized_ = true;
-    state_ = T;
-    last_time_ = timestamp;
-    speed_t_ = speed_r_ = 0.0;
-    return state_;
-  }
-  const double dt = timestamp - last_time_;
-  last_time_ = timestamp;
-  auto alpha = [dt](double cutoff_hz) {
-    const double tau = 1.0 / (2.0 * kPi * cutoff_hz);
-    return 1.0 / (1.0 + tau / dt);
-  };
-  const double a_d = alpha(options_.derivative_cutoff_hz);
-  const double raw_speed_t = (T.translation() - state_.translation()).norm() / dt;
-  const double raw_speed_r =
-      Eigen::AngleAxisd(state_.linear().transpose() * T.linear()).angle() / dt;
-  speed_t_ += a_d * (raw_speed_t - speed_t_);
-  speed_r_ += a_d * (raw_speed_r - speed_r_);
-  const double a_t = alpha(options_.min_cutoff_hz + options_.beta_translation * speed_t_);
-  const double a_r = alpha(options_.min_cutoff_hz + options_.beta_rotation * speed_r_);
-  Rigid3d out = Rigid3d::Identity();
-  out.translation() = state_.translation() + a_t * (T.translation() - state_.translation());
-  const Eigen::Quaterniond q0(state_.linear());
-  const Eigen::Quaterniond q1(T.linear());
-  out.linear() = q0.slerp(a_r, q1).normalized().toRotationMatrix();
-  state_ = out;
-  return out;
 }
 
 }  // namespace kerf

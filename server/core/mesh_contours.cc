@@ -1,17 +1,14 @@
-#include "server/slam/overlay.h"
+#include "server/core/mesh_contours.h"
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <map>
+#include <numbers>
 #include <opencv2/imgproc.hpp>
-#include <string>
 #include <utility>
 
 namespace kerf {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 bool ProjectPoint(const Camera& camera, const Rigid3d& T_camera_beam, const Eigen::Vector3d& p_beam,
                   cv::Point2d* pixel) {
@@ -27,12 +24,20 @@ bool ProjectPoint(const Camera& camera, const Rigid3d& T_camera_beam, const Eige
   return true;
 }
 
-// A 3D segment as a polyline through the lens; pieces behind the camera are
-// left out.
-void DrawSegment(const Camera& camera, const Rigid3d& T_camera_beam, const Eigen::Vector3d& a,
-                 const Eigen::Vector3d& b, double spacing, const cv::Scalar& color, int thickness,
-                 cv::Mat* image) {
-  const int n = std::clamp(static_cast<int>(std::ceil((b - a).norm() / spacing)), 1, 400);
+}  // namespace
+
+void EnsureBgr(cv::Mat* image) {
+  if (image->type() == CV_8UC1) {
+    cv::Mat bgr;
+    cv::cvtColor(*image, bgr, cv::COLOR_GRAY2BGR);
+    *image = bgr;
+  }
+}
+
+void DrawProjectedSegment(const Camera& camera, const Rigid3d& T_camera_beam,
+                          const Eigen::Vector3d& a, const Eigen::Vector3d& b, double spacing_m,
+                          const cv::Scalar& color, int thickness, cv::Mat* image) {
+  const int n = std::clamp(static_cast<int>(std::ceil((b - a).norm() / spacing_m)), 1, 400);
   cv::Point2d prev;
   bool have_prev = false;
   for (int i = 0; i <= n; ++i) {
@@ -50,16 +55,6 @@ void DrawSegment(const Camera& camera, const Rigid3d& T_camera_beam, const Eigen
     have_prev = true;
   }
 }
-
-void EnsureBgr(cv::Mat* image) {
-  if (image->type() == CV_8UC1) {
-    cv::Mat bgr;
-    cv::cvtColor(*image, bgr, cv::COLOR_GRAY2BGR);
-    *image = bgr;
-  }
-}
-
-}  // namespace
 
 MeshContours ComputeMeshContours(const TriangleMesh& mesh, double feature_angle_deg) {
   MeshContours out;
@@ -79,7 +74,7 @@ MeshContours ComputeMeshContours(const TriangleMesh& mesh, double feature_angle_
       edge_faces[{std::min(a, b), std::max(a, b)}].push_back(static_cast<int>(f));
     }
   }
-  const double cos_feature = std::cos(feature_angle_deg * kPi / 180.0);
+  const double cos_feature = std::cos(feature_angle_deg * std::numbers::pi / 180.0);
   for (const auto& [edge, faces] : edge_faces) {
     MeshContourEdge e;
     e.a = mesh.vertices[edge.first];
@@ -106,8 +101,8 @@ MeshContours ComputeMeshContours(const TriangleMesh& mesh, double feature_angle_
   return out;
 }
 
-void DrawMeshContours(const OverlayOptions& options, const Camera& camera,
-                      const Rigid3d& T_beam_camera, const MeshContours& contours, cv::Mat* image) {
+void DrawMeshContours(const ContourStyle& style, const Camera& camera, const Rigid3d& T_beam_camera,
+                      const MeshContours& contours, cv::Mat* image) {
   EnsureBgr(image);
   const Rigid3d T_camera_beam = T_beam_camera.inverse();
   const Eigen::Vector3d eye = T_beam_camera.translation();
@@ -117,43 +112,8 @@ void DrawMeshContours(const OverlayOptions& options, const Camera& camera,
     const bool front_left = e.normal_left.dot(to_eye) > 0;
     const bool front_right = !e.boundary && e.normal_right.dot(to_eye) > 0;
     if (!e.boundary && !front_left && !front_right) continue;  // hidden behind the solid
-    DrawSegment(camera, T_camera_beam, e.a, e.b, options.sample_spacing_m, options.contour_color,
-                options.thickness, image);
-  }
-}
-
-void DrawOverlay(const OverlayOptions& options, const Camera& camera, const TrackingResult& result,
-                 const MeshContours* contours, const BeamMap* map, cv::Mat* image) {
-  if (image->empty()) return;
-  EnsureBgr(image);
-  if (result.has_pose()) {
-    if (contours) DrawMeshContours(options, camera, result.T_beam_camera, *contours, image);
-    if (map && options.draw_tags) {
-      const Rigid3d T_camera_beam = result.T_beam_camera.inverse();
-      auto draw_ids = [&](const std::vector<int>& ids, const cv::Scalar& color) {
-        for (int id : ids) {
-          const auto it = std::find_if(map->markers.begin(), map->markers.end(),
-                                       [&](const MapMarker& m) { return m.id == id; });
-          if (it == map->markers.end()) continue;
-          for (int k = 0; k < 4; ++k) {
-            DrawSegment(camera, T_camera_beam, it->corners[k], it->corners[(k + 1) % 4],
-                        map->tag_size / 4, color, std::max(1, options.thickness - 1), image);
-          }
-        }
-      };
-      draw_ids(result.inlier_marker_ids, options.tag_color);
-      draw_ids(result.outlier_marker_ids, options.outlier_color);
-    }
-  }
-  if (options.draw_status) {
-    char text[160];
-    std::snprintf(text, sizeof(text), "%s  tags %d  rms %.2f px%s", ToString(result.state),
-                  result.markers_used(), result.rms_px,
-                  result.outlier_marker_ids.empty() ? "" : "  outliers");
-    const cv::Scalar color = result.has_pose() ? options.tag_color : options.outlier_color;
-    cv::putText(*image, text, {12, 28}, cv::FONT_HERSHEY_SIMPLEX, 0.8, cv::Scalar(0, 0, 0), 4,
-                cv::LINE_AA);
-    cv::putText(*image, text, {12, 28}, cv::FONT_HERSHEY_SIMPLEX, 0.8, color, 2, cv::LINE_AA);
+    DrawProjectedSegment(camera, T_camera_beam, e.a, e.b, style.sample_spacing_m, style.color,
+                         style.thickness, image);
   }
 }
 
