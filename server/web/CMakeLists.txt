@@ -6,7 +6,7 @@ find_package(nlohmann_json REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 kerf_module(kerf_web
   PUBLIC_LIBS kerf_service kerf_core
-  PRIVATE_LIBS kerf_web_wspp nlohmann_json::nlohmann_json kerf_slam kerf_mapstore
+  PRIVATE_LIBS kerf_web_wspp nlohmann_json::nlohmann_json kerf_mapstore
                opencv_core opencv_imgproc opencv_imgcodecs)
 # The page's files: installed to share/kerf/web; the build falls back to the
 # source tree so a build-tree kerfd serves the current files (docs/web.md).

@@ -7,7 +7,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "server/slam/overlay.h"
+#include "server/core/mesh_contours.h"
 #include "server/web/web_messages.h"
 
 namespace kerf::web {
@@ -139,7 +139,7 @@ std::string FrameEncoder::Encode(const service::PoseOut& pose) {
       contours_ = std::move(c);
     }
     if (contours_->mesh) {
-      OverlayOptions style;
+      ContourStyle style;
       style.thickness = std::max(2, canvas.cols / 400);
       DrawMeshContours(style, camera_, pose.result.T_beam_camera, contours_->contours, &canvas);
     }
