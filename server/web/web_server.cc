@@ -89,13 +89,15 @@ class RequestWorker {
   using Job = std::function<void()>;
   RequestWorker() : thread_([this] { Loop(); }) {}
   ~RequestWorker() { Stop(); }
-  void Submit(Job job) {
+  // False when 256 requests wait already (a flood) or the worker stopped.
+  bool Submit(Job job) {
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (stop_ || jobs_.size() >= 256) return;  // hostile floods are refused
+      if (stop_ || jobs_.size() >= 256) return false;
       jobs_.push_back(std::move(job));
     }
     cv_.notify_one();
+    return true;
   }
   void Stop() {
     {
@@ -278,7 +280,7 @@ struct WebServer::Impl : public TransportCallbacks {
   }
 
   void Submit(const service::RequestMsg& r) {
-    requests->Submit([this, r] {
+    const bool queued = requests->Submit([this, r] {
       std::optional<service::ReplyMsg> reply =
           backend.handle
               ? backend.handle(r)
@@ -286,6 +288,10 @@ struct WebServer::Impl : public TransportCallbacks {
                     r, service::ReplyCode::kNotAvailable, "this server does not take requests"));
       if (reply) DeliverReply(*reply);  // finish-mapping replies come through OnReply
     });
+    if (!queued) {
+      DeliverReply(service::ReplyTo(r, service::ReplyCode::kBusy,
+                                    "too many web requests waiting; try again"));
+    }
   }
 
   void DeliverReply(const service::ReplyMsg& reply) {

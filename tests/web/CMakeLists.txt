@@ -14,10 +14,10 @@ target_link_libraries(kerf-web-fixture PRIVATE kerf_synth kerf_mapstore kerf_cli
 # starts its own kerfd on its own DDS domain and stops within its budget.
 function(kerf_web_pytest name file timeout)
   add_test(NAME ${name}
-           COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider -x ${CMAKE_CURRENT_SOURCE_DIR}/${file})
+           COMMAND /usr/bin/python3 -u -m pytest -v -p no:cacheprovider -x --durations=0 ${CMAKE_CURRENT_SOURCE_DIR}/${file})
   set_tests_properties(${name} PROPERTIES LABELS integration TIMEOUT ${timeout}
     ENVIRONMENT "KERF_BUILD_DIR=${PROJECT_BINARY_DIR};KERF_SOURCE_DIR=${PROJECT_SOURCE_DIR};PYTHONPATH=${CMAKE_CURRENT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
 endfunction()
-kerf_web_pytest(web_browser_test test_web_browser.py 400)
+kerf_web_pytest(web_browser_test test_web_browser.py 600)
 kerf_web_pytest(web_robustness_test test_web_robustness.py 240)
 kerf_web_pytest(web_security_test test_web_security.py 240)

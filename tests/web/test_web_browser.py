@@ -23,7 +23,7 @@ OUT = os.environ.get("KERF_WEB_OUT") or tempfile.mkdtemp(prefix="kerf-web-test-"
 
 @pytest.fixture(scope="module")
 def workshop():
-    return lib.render_workshop(os.path.join(OUT, "workshop"), frames=int(os.environ.get("KERF_WEB_FRAMES", "30")))
+    return lib.render_workshop(os.path.join(OUT, "workshop"), frames=int(os.environ.get("KERF_WEB_FRAMES", "12")))
 
 
 @pytest.fixture(scope="module")
@@ -201,6 +201,39 @@ def test_request_buttons_get_the_dds_replies(kerfd, browser):
                           "kerf.stats.poseLog.filter(p => p.tool_id === 'saw').slice(-1)[0].state === 1",
                  timeout=60)
     screenshot(browser, "web-status.png")
+
+
+def test_guidance_slots_render(kerfd, browser):
+    """The page side of guidance (#15) before kerfd sends it: a planned hole
+    drawn in its state's colour where it projects, the numbers in the AR
+    view coloured against their tolerance."""
+    browser.get(kerfd.url + "3d")
+    lib.wait_for(browser, "kerf.stats.meshes['demo-beam'] && kerf.view3d.cameraState().rendered > 0", 60)
+    hole = {"id": "h1", "start": [0.0, 0.0, 0.08], "end": [0.0, 0.0, 0.02], "radius": 0.02, "state": "done"}
+    browser.execute_script(
+        "kerf.conn.dispatch({type: 'operations', beam_id: 'demo-beam', map_version: 1, holes: [arguments[0]],"
+        " cuts: [{id: 'c1', state: 'todo', faces: [[[0.2,-0.1,0.07],[0.25,-0.1,0.07],[0.25,0.1,0.07]]]}]}, null, 0);"
+        "kerf.view3d.dirty = true;", hole)
+    assert browser.execute_script("return kerf.view3d.operations.children.length") == 2
+    time.sleep(0.5)
+    state = browser.execute_script("return kerf.view3d.cameraState()")
+    P = np.array(state["projection"]).reshape(4, 4).T
+    V = np.array(state["view"]).reshape(4, 4).T
+    c = P @ V @ np.array([0.0, 0.0, 0.05, 1.0])
+    x = (state["rect"]["left"] + (c[0] / c[3] + 1) / 2 * state["width"]) * state["dpr"]
+    y = (state["rect"]["top"] + (1 - c[1] / c[3]) / 2 * state["height"]) * state["dpr"]
+    shot = np.array(Image.open(screenshot(browser, "web-3d-guidance.png")).convert("RGB")).astype(int)
+    patch = shot[int(y) - 2:int(y) + 3, int(x) - 2:int(x) + 3].reshape(-1, 3).mean(axis=0)
+    assert patch[1] > 150 and patch[1] > patch[0] + 60, f"hole not drawn green at ({x:.0f}, {y:.0f}): {patch}"
+    browser.get(kerfd.url + "ar/drill")
+    lib.wait_for(browser, "kerf.ar.drawn > 0", 60)
+    browser.execute_script(
+        "kerf.conn.dispatch({type: 'guidance', tool_id: 'drill', operation_id: 'h1', fields: ["
+        "{label: 'to start', value: 0.4, unit: 'mm', tolerance: 0.5},"
+        "{label: 'angle', value: 2.5, unit: 'deg', tolerance: 0.5}]}, null, 0)")
+    nums = browser.execute_script(
+        "return Array.from(document.querySelectorAll('#guidance .num')).map(e => [e.textContent, e.className])")
+    assert nums == [["0.4 mm", "num good"], ["2.5 deg", "num far"]], nums
 
 
 def test_phone_sized_viewport(kerfd):

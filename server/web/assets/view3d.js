@@ -36,6 +36,8 @@ class View3d {
     this.visible = false;
     conn.on('mesh', (m) => this.setMesh(m));
     conn.on('pose', (p) => this.setPose(p));
+    conn.on('operations', (o) => this.setOperations(o));
+    conn.on('tool_profile', (t) => this.setToolProfile(t));
     conn.on('hello', () => this.resetTools());
     window.addEventListener('resize', () => { this.dirty = true; });
     this.controls.addEventListener('change', () => { this.dirty = true; });
@@ -152,6 +154,74 @@ class View3d {
     const name = window.kerf.STATE_NAMES[p.state] || p.state_name;
     t.label.textContent = p.tool_id + ' ' + name.toUpperCase();
     t.label.className = 'label3d state-' + name;
+    this.dirty = true;
+  }
+
+  // Planned holes and cuts of a beam (guidance, #15), beam frame, coloured
+  // by state: todo white, in_progress amber, done green.
+  setOperations(o) {
+    const colors = { todo: 0xf2f2f2, in_progress: 0xffb020, done: 0x3ddc84 };
+    for (const c of this.operations.children.slice()) {
+      this.operations.remove(c);
+      c.geometry && c.geometry.dispose();
+    }
+    for (const h of o.holes || []) {
+      const a = new THREE.Vector3(...h.start), b = new THREE.Vector3(...h.end);
+      const len = a.distanceTo(b);
+      const cyl = new THREE.Mesh(new THREE.CylinderGeometry(h.radius, h.radius, Math.max(len, 1e-4), 24),
+        new THREE.MeshBasicMaterial({ color: colors[h.state] || colors.todo, transparent: true, opacity: 0.85,
+                                      depthTest: false }));
+      cyl.position.copy(a).add(b).multiplyScalar(0.5);
+      cyl.quaternion.setFromUnitVectors(new THREE.Vector3(0, 1, 0), b.clone().sub(a).normalize());
+      cyl.renderOrder = 2;
+      cyl.userData = { id: h.id, kind: 'hole', state: h.state };
+      this.operations.add(cyl);
+    }
+    for (const c of o.cuts || []) {
+      for (const face of c.faces || []) {
+        if (face.length < 3) continue;
+        const pts = [];
+        for (let i = 1; i + 1 < face.length; i++) pts.push(...face[0], ...face[i], ...face[i + 1]);
+        const g = new THREE.BufferGeometry();
+        g.setAttribute('position', new THREE.BufferAttribute(new Float32Array(pts), 3));
+        const m = new THREE.Mesh(g, new THREE.MeshBasicMaterial({ color: colors[c.state] || colors.todo,
+          transparent: true, opacity: 0.6, side: THREE.DoubleSide, depthTest: false }));
+        m.renderOrder = 2;
+        m.userData = { id: c.id, kind: 'cut', state: c.state };
+        this.operations.add(m);
+      }
+    }
+    this.dirty = true;
+  }
+
+  // The bit or blade of a tool (its profile, camera frame), drawn with its
+  // frustum: a drill bit as a line from the tip back along the axis, a saw
+  // blade as a circle in its plane.
+  setToolProfile(p) {
+    const t = this.toolObject(p.tool_id);
+    if (t.profile) { t.frustum.remove(t.profile); t.profile.geometry.dispose(); }
+    const pts = [];
+    if (p.kind === 'drill' && p.tip && p.axis) {
+      const tip = new THREE.Vector3(...p.tip), axis = new THREE.Vector3(...p.axis).normalize();
+      const back = tip.clone().addScaledVector(axis, -(p.length || 0.1));
+      pts.push(...back.toArray(), ...tip.toArray());
+    } else if (p.kind === 'saw' && p.center && p.normal) {
+      const c = new THREE.Vector3(...p.center), n = new THREE.Vector3(...p.normal).normalize();
+      const u = new THREE.Vector3(1, 0, 0).cross(n);
+      if (u.lengthSq() < 1e-6) u.set(0, 1, 0).cross(n);
+      u.normalize();
+      const v = n.clone().cross(u);
+      for (let i = 0; i < 48; i++) {
+        const a0 = i / 48 * 2 * Math.PI, a1 = (i + 1) / 48 * 2 * Math.PI;
+        pts.push(...c.clone().addScaledVector(u, p.radius * Math.cos(a0)).addScaledVector(v, p.radius * Math.sin(a0)).toArray(),
+                 ...c.clone().addScaledVector(u, p.radius * Math.cos(a1)).addScaledVector(v, p.radius * Math.sin(a1)).toArray());
+      }
+    }
+    if (!pts.length) return;
+    const g = new THREE.BufferGeometry();
+    g.setAttribute('position', new THREE.BufferAttribute(new Float32Array(pts), 3));
+    t.profile = new THREE.LineSegments(g, new THREE.LineBasicMaterial({ color: 0xff5050 }));
+    t.frustum.add(t.profile);
     this.dirty = true;
   }
 
