@@ -1,6 +1,9 @@
-// Camera calibration files: OpenCV FileStorage YAML, as cv::FileStorage and
-// TSLAM write them.
+// Camera calibration files in the conventions users already have. The
+// convention is recognised from the keys; every file is checked semantically
+// (camera_check.h) so a camera that cannot be right is refused at load, with
+// the field named.
 //
+// OpenCV FileStorage YAML (cv::FileStorage, `kerf calibrate`, TSLAM):
 //   %YAML:1.0
 //   ---
 //   image_width: 1280
@@ -16,32 +19,61 @@
 //      dt: d
 //      data: [ -0.248, 0.0746, 2.0e-04, 2.3e-04, -0.0105 ]
 //   distortion_model: fisheye               # optional; default pinhole
+// TSLAM / UcoSLAM / OpenCV's calibration sample: the same keys (also
+//   `image_Width`, `Camera_Matrix`, `Distortion_Coefficients`) with
+//   `fisheye_model: 1` selecting Kannala–Brandt (4 coefficients; TSLAM pads
+//   them to 5 with a zero, accepted), `fisheye_model: 0` pinhole.
+// ROS camera_info (camera_calibration's output): `camera_name`,
+//   `camera_matrix: {rows, cols, data}`, `distortion_model: plumb_bob |
+//   rational_polynomial | equidistant`, `distortion_coefficients`,
+//   `rectification_matrix`, `projection_matrix`. Kerf reads raw images, so
+//   the raw model (camera_matrix + distortion) is used; R and P describe the
+//   rectified image and are validated, and noted when they are not trivial.
+// Kalibr camchain: `cam0: {camera_model: pinhole, intrinsics: [fu, fv, pu,
+//   pv], distortion_model: radtan | equidistant | none, distortion_coeffs,
+//   resolution: [w, h]}`; cam0 is read, other cameras are noted.
 //
-// Pinhole takes 4, 5 or 8 coefficients (k1 k2 p1 p2 [k3 [k4 k5 k6]]), fisheye
-// exactly 4 (k1..k4 of cv::fisheye). `distortion_model` accepts "pinhole"
-// (also "plumb_bob", "radtan", "rational_polynomial") and "fisheye" (also
-// "equidistant", "kannala_brandt"). The `%YAML:1.0` header OpenCV insists on
-// may be missing (files written by yaml-cpp or by hand). Skew is not
-// modelled: a non-zero camera_matrix(0,1) is an error, not silently dropped.
-// Reading uses Kerf's own single-pass reader (opencv_yaml.h) because
-// cv::FileStorage hangs or throws on some malformed files; writing uses
-// cv::FileStorage. XML/JSON FileStorage files are refused with a message.
+// A key that could change the camera model (its name mentions the model,
+// distortion, projection, intrinsics, a mirror, rolling shutter, ...) but is
+// not understood makes the file an error naming the key: never skipped.
+// Other keys (calibration_time, avg_reprojection_error, rostopic, ...) are
+// skipped. Pinhole takes 4, 5 or 8 coefficients (k1 k2 p1 p2 [k3 [k4 k5
+// k6]]), fisheye exactly 4 (k1..k4 of cv::fisheye). Skew is not modelled: a
+// non-zero camera_matrix(0,1) is an error. Reading uses Kerf's own reader
+// (opencv_yaml.h); writing uses cv::FileStorage. XML/JSON are refused.
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "server/core/camera.h"
 #include "server/core/status.h"
 
 namespace kerf {
 
-// Reads a calibration file. Errors name the file and the field: missing keys,
-// wrong matrix sizes, unsupported coefficient counts, non-finite values,
-// non-positive focal lengths or image sizes, unreadable or non-YAML files.
-Status ReadCalibration(const std::string& path, Camera* camera);
+// Where a camera came from, for the one line every command prints.
+struct CalibrationSource {
+  std::string path;
+  // "OpenCV", "TSLAM fisheye_model: 1", "ROS camera_info 'narrow_stereo'",
+  // "Kalibr cam0", ...
+  std::string convention;
+  // What the reader decided that a user should know (one clause each).
+  std::vector<std::string> notes;
+};
 
-// Parses calibration text (same format); `source_name` is used in messages.
-Status ParseCalibration(const std::string& text, const std::string& source_name, Camera* camera);
+// Reads a calibration file. Errors name the file and the field.
+Status ReadCalibration(const std::string& path, Camera* camera,
+                       CalibrationSource* source = nullptr);
+
+// Parses calibration text (same formats); `source_name` is used in messages.
+Status ParseCalibration(const std::string& text, const std::string& source_name, Camera* camera,
+                        CalibrationSource* source = nullptr);
+
+// "fisheye (Kannala-Brandt, 4 coefficients) 1280x720".
+std::string DescribeCameraModel(const Camera& camera);
+// "camera: fisheye (Kannala-Brandt, 4 coefficients) 1280x720 from FILE
+// (TSLAM fisheye_model: 1)" and the notes: what commands print on stderr.
+std::string DescribeCalibration(const Camera& camera, const CalibrationSource& source);
 
 // The file contents WriteCalibration writes (checks the camera first).
 Status FormatCalibration(const Camera& camera, std::string* text);

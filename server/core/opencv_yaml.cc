@@ -35,81 +35,12 @@ std::string LineError(int line, const std::string& what) {
   return "line " + std::to_string(line) + ": " + what;
 }
 
-// Reads a flow collection that opens at lines[*index][pos] (with `open`),
-// possibly over several lines, into `content` (between the outer brackets).
-// Leaves *index at the line holding the closing bracket and `rest` with what
-// follows it on that line.
-Status CollectFlow(const std::vector<std::string>& lines, size_t* index, size_t pos, char open,
-                   char close, std::string* content, std::string* rest) {
-  const int first_line = static_cast<int>(*index) + 1;
-  int depth = 0;
-  char quote = 0;
-  content->clear();
-  for (size_t li = *index; li < lines.size(); ++li) {
-    const std::string line = li == *index ? lines[li] : StripComment(lines[li]);
-    for (size_t i = li == *index ? pos : 0; i < line.size(); ++i) {
-      const char c = line[i];
-      if (quote) {
-        if (c == quote) quote = 0;
-      } else if (c == '"' || c == '\'') {
-        quote = c;
-      } else if (c == '[' || c == '{') {
-        ++depth;
-        if (depth == 1) {
-          if (c != open) return Status::Error(LineError(first_line, "mismatched brackets"));
-          continue;
-        }
-      } else if (c == ']' || c == '}') {
-        --depth;
-        if (depth == 0) {
-          if (c != close)
-            return Status::Error(LineError(static_cast<int>(li) + 1, "mismatched brackets"));
-          *index = li;
-          *rest = Trim(line.substr(i + 1));
-          return Status::Ok();
-        }
-      }
-      if (depth >= 1) content->push_back(c);
-    }
-    if (depth >= 1) content->push_back(' ');
-  }
-  return Status::Error(LineError(first_line, std::string("unterminated '") + open + "'"));
-}
-
-// Splits flow content at top-level commas (a trailing comma is allowed).
-Status SplitItems(const std::string& content, int line, std::vector<std::string>* items) {
-  items->clear();
-  std::string item;
-  int depth = 0;
-  char quote = 0;
-  for (const char c : content) {
-    if (quote) {
-      if (c == quote) quote = 0;
-    } else if (c == '"' || c == '\'') {
-      quote = c;
-    } else if (c == '[' || c == '{') {
-      ++depth;
-    } else if (c == ']' || c == '}') {
-      --depth;
-    } else if (c == ',' && depth == 0) {
-      const std::string t = Trim(item);
-      if (t.empty()) return Status::Error(LineError(line, "empty item in a list"));
-      items->push_back(t);
-      item.clear();
-      continue;
-    }
-    item.push_back(c);
-  }
-  const std::string t = Trim(item);
-  if (!t.empty()) items->push_back(t);
-  return Status::Ok();
-}
-
 bool IsKeyChar(char c) {
-  return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.';
+  return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.' ||
+         c == '/';
 }
 
-// "key: value" / "key:value" -> key, value; false when the line is not one.
+// "key: value" / "key:value" -> key, value; false when the text is not one.
 bool SplitKey(const std::string& text, std::string* key, std::string* value) {
   const size_t colon = text.find(':');
   if (colon == std::string::npos || colon == 0) return false;
@@ -123,21 +54,353 @@ bool SplitKey(const std::string& text, std::string* key, std::string* value) {
   return true;
 }
 
-Status ParseScalar(const std::string& value, int line, YamlEntry* entry) {
-  entry->kind = YamlEntry::Kind::kScalar;
-  if (!value.empty() && (value[0] == '"' || value[0] == '\'')) {
-    if (value.size() < 2 || value.back() != value[0]) {
-      return Status::Error(LineError(line, "unterminated quoted string"));
-    }
-    entry->scalar = value.substr(1, value.size() - 2);
-    entry->quoted = true;
-    return Status::Ok();
+bool IsSequenceItem(const std::string& content) {
+  return content[0] == '-' && (content.size() == 1 || content[1] == ' ');
+}
+
+// A content line: comment stripped, indentation measured.
+struct Line {
+  size_t raw = 0;  // index into the raw lines
+  int number = 0;  // 1-based
+  int indent = 0;
+  std::string content;  // trimmed
+};
+
+Status SplitLines(const std::string& text, std::vector<std::string>* raw,
+                  std::vector<Line>* lines) {
+  size_t start = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;  // byte order mark
+  while (start <= text.size()) {
+    size_t end = text.find('\n', start);
+    if (end == std::string::npos) end = text.size();
+    std::string line = text.substr(start, end - start);
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    raw->push_back(line);
+    start = end + 1;
   }
-  entry->scalar = value;
+  bool seen_content = false, seen_document_start = false;
+  for (size_t li = 0; li < raw->size(); ++li) {
+    const int number = static_cast<int>(li) + 1;
+    const std::string& r = (*raw)[li];
+    const size_t first_char = r.find_first_not_of(" \t");
+    if (first_char != std::string::npos && r.find('\t') < first_char) {
+      return Status::Error(LineError(number, "tabs are not allowed for indentation"));
+    }
+    const std::string line = StripComment(r);
+    const std::string trimmed = Trim(line);
+    if (trimmed.empty()) continue;
+    if (trimmed[0] == '%' && line[0] == '%') {
+      if (seen_content) return Status::Error(LineError(number, "directive after content"));
+      continue;
+    }
+    if (line.compare(0, 3, "---") == 0) {
+      if (trimmed.size() > 3) {
+        return Status::Error(LineError(number, "unexpected text after '---'"));
+      }
+      if (seen_document_start || seen_content) {
+        return Status::Error(LineError(number, "more than one YAML document"));
+      }
+      seen_document_start = true;
+      continue;
+    }
+    if (line.compare(0, 3, "...") == 0 && trimmed == "...") break;
+    seen_content = true;
+    lines->push_back({li, number, static_cast<int>(line.find_first_not_of(' ')), trimmed});
+  }
   return Status::Ok();
 }
 
+class Parser {
+ public:
+  Parser(const std::vector<std::string>& raw, const std::vector<Line>& lines)
+      : raw_(raw), lines_(lines) {}
+
+  Status ParseDocument(YamlNode* root) {
+    if (lines_.empty()) return Status::Ok();
+    const int indent = lines_[0].indent;
+    KERF_RETURN_IF_ERROR(ParseBlock(indent, 0, root));
+    if (at_ < lines_.size()) return Status::Error(LineError(Cur().number, "bad indentation"));
+    return Status::Ok();
+  }
+
+ private:
+  bool Valid() const { return at_ < lines_.size(); }
+  const Line& Cur() const { return lines_[at_]; }
+  int CurIndent() const { return override_ ? override_indent_ : Cur().indent; }
+  const std::string& CurContent() const { return override_ ? override_content_ : Cur().content; }
+  void Advance() {
+    override_ = false;
+    ++at_;
+  }
+
+  Status CheckDepth(int depth) const {
+    if (depth > kMaxYamlDepth) {
+      return Status::Error(
+          LineError(Valid() ? Cur().number : 0,
+                    "nested deeper than " + std::to_string(kMaxYamlDepth) + " levels"));
+    }
+    return Status::Ok();
+  }
+
+  // A map or a sequence whose first line is the current one.
+  Status ParseBlock(int indent, int depth, YamlNode* out) {
+    KERF_RETURN_IF_ERROR(CheckDepth(depth));
+    out->line = Cur().number;
+    if (IsSequenceItem(CurContent())) return ParseSequence(indent, depth, out);
+    return ParseMap(indent, depth, out);
+  }
+
+  Status ParseMap(int indent, int depth, YamlNode* out) {
+    out->kind = YamlNode::Kind::kMap;
+    while (Valid() && CurIndent() == indent && !IsSequenceItem(CurContent())) {
+      const int number = Cur().number;
+      std::string key, value;
+      if (!SplitKey(CurContent(), &key, &value)) {
+        return Status::Error(
+            LineError(number, "expected 'key: value', got '" + CurContent() + "'"));
+      }
+      if (out->Find(key) != nullptr) {
+        return Status::Error(LineError(number, "duplicate key " + key));
+      }
+      out->entries.emplace_back(key, YamlNode());
+      YamlNode& child = out->entries.back().second;
+      KERF_RETURN_IF_ERROR(ParseValue(indent, value, /*map_value=*/true, depth + 1, &child));
+    }
+    if (Valid() && CurIndent() > indent) {
+      return Status::Error(LineError(Cur().number, "bad indentation"));
+    }
+    if (Valid() && CurIndent() == indent) {
+      return Status::Error(LineError(Cur().number, "a list item where a key was expected"));
+    }
+    return Status::Ok();
+  }
+
+  Status ParseSequence(int indent, int depth, YamlNode* out) {
+    out->kind = YamlNode::Kind::kSequence;
+    while (Valid() && CurIndent() == indent && IsSequenceItem(CurContent())) {
+      const std::string& content = CurContent();
+      const size_t offset = content.find_first_not_of(' ', 1);
+      const std::string text = offset == std::string::npos ? "" : content.substr(offset);
+      out->items.emplace_back();
+      YamlNode& item = out->items.back();
+      std::string key, value;
+      if (!text.empty() && text[0] != '[' && text[0] != '{' && text[0] != '"' && text[0] != '\'' &&
+          SplitKey(text, &key, &value)) {
+        // "- key: value": a map whose first key sits after the dash.
+        override_ = true;
+        override_indent_ = indent + static_cast<int>(offset);
+        override_content_ = text;
+        KERF_RETURN_IF_ERROR(ParseBlock(override_indent_, depth + 1, &item));
+      } else {
+        KERF_RETURN_IF_ERROR(ParseValue(indent, text, /*map_value=*/false, depth + 1, &item));
+      }
+    }
+    if (Valid() && CurIndent() > indent) {
+      return Status::Error(LineError(Cur().number, "bad indentation"));
+    }
+    return Status::Ok();
+  }
+
+  // The value after "key:" or "- " on the current line; consumes that line
+  // and any lines the value spans.
+  Status ParseValue(int parent_indent, std::string value, bool map_value, int depth,
+                    YamlNode* out) {
+    KERF_RETURN_IF_ERROR(CheckDepth(depth));
+    const Line line = Cur();
+    out->line = line.number;
+    if (!value.empty() && value[0] == '!') {
+      const size_t end = value.find(' ');
+      out->tag = value.substr(0, end);
+      value = end == std::string::npos ? "" : Trim(value.substr(end));
+    }
+    if (!value.empty() && value[0] == '&') {  // anchor: kept out, value read
+      const size_t end = value.find(' ');
+      value = end == std::string::npos ? "" : Trim(value.substr(end));
+    }
+    if (value.empty()) {
+      Advance();
+      if (Valid() && CurIndent() > parent_indent) return ParseBlock(CurIndent(), depth, out);
+      if (map_value && Valid() && CurIndent() == parent_indent && IsSequenceItem(CurContent())) {
+        return ParseSequence(parent_indent, depth, out);
+      }
+      out->kind = YamlNode::Kind::kNull;
+      return Status::Ok();
+    }
+    if (value[0] == '[' || value[0] == '{') {
+      std::string flow;
+      size_t end_raw = line.raw;
+      KERF_RETURN_IF_ERROR(CollectFlow(value, line, &flow, &end_raw));
+      size_t pos = 0;
+      KERF_RETURN_IF_ERROR(ParseFlow(flow, &pos, depth, line.number, out));
+      while (pos < flow.size() && flow[pos] == ' ') ++pos;
+      if (pos != flow.size()) {
+        return Status::Error(LineError(
+            static_cast<int>(end_raw) + 1,
+            std::string("unexpected text after '") + (value[0] == '[' ? ']' : '}') + "'"));
+      }
+      override_ = false;
+      while (Valid() && Cur().raw <= end_raw) ++at_;
+      return Status::Ok();
+    }
+    Advance();
+    if (value[0] == '*' || value[0] == '|' || value[0] == '>') {
+      // Alias or block scalar: not used by calibration files, skipped.
+      out->kind = YamlNode::Kind::kOther;
+      while (value[0] != '*' && Valid() && CurIndent() > parent_indent) Advance();
+      return Status::Ok();
+    }
+    return ParseScalar(value, line.number, out);
+  }
+
+  static Status ParseScalar(const std::string& value, int line, YamlNode* out) {
+    out->kind = YamlNode::Kind::kScalar;
+    if (value[0] == '"' || value[0] == '\'') {
+      if (value.size() < 2 || value.back() != value[0]) {
+        return Status::Error(LineError(line, "unterminated quoted string"));
+      }
+      out->scalar = value.substr(1, value.size() - 2);
+      out->quoted = true;
+      return Status::Ok();
+    }
+    out->scalar = value;
+    return Status::Ok();
+  }
+
+  // Joins a flow collection that starts with `first` (the rest of `line`)
+  // and may continue on the following raw lines, up to its closing bracket.
+  Status CollectFlow(const std::string& first, const Line& line, std::string* flow,
+                     size_t* end_raw) const {
+    int depth = 0;
+    char quote = 0;
+    flow->clear();
+    for (size_t li = line.raw; li < raw_.size(); ++li) {
+      const std::string text = li == line.raw ? first : StripComment(raw_[li]);
+      for (size_t i = 0; i < text.size(); ++i) {
+        const char c = text[i];
+        flow->push_back(c);
+        if (quote) {
+          if (c == quote) quote = 0;
+        } else if (c == '"' || c == '\'') {
+          quote = c;
+        } else if (c == '[' || c == '{') {
+          ++depth;
+        } else if (c == ']' || c == '}') {
+          --depth;
+        }
+        if (depth == 0 && !quote) {
+          // The rest of the line is kept: ParseFlow stops at the bracket and
+          // the caller refuses text after it.
+          *end_raw = li;
+          flow->append(text.substr(i + 1));
+          return Status::Ok();
+        }
+      }
+      flow->push_back(' ');
+    }
+    return Status::Error(LineError(line.number, std::string("unterminated '") + first[0] + "'"));
+  }
+
+  static void SkipSpaces(const std::string& s, size_t* pos) {
+    while (*pos < s.size() && s[*pos] == ' ') ++*pos;
+  }
+
+  // A flow node at s[*pos]: [a, b], {k: v} or a scalar ending at , ] }.
+  Status ParseFlow(const std::string& s, size_t* pos, int depth, int line, YamlNode* out) {
+    if (depth > kMaxYamlDepth) {
+      return Status::Error(
+          LineError(line, "nested deeper than " + std::to_string(kMaxYamlDepth) + " levels"));
+    }
+    out->line = line;
+    SkipSpaces(s, pos);
+    if (*pos >= s.size()) return Status::Error(LineError(line, "empty item in a list"));
+    const char open = s[*pos];
+    if (open == '[' || open == '{') {
+      const char close = open == '[' ? ']' : '}';
+      out->kind = open == '[' ? YamlNode::Kind::kSequence : YamlNode::Kind::kMap;
+      ++*pos;
+      SkipSpaces(s, pos);
+      if (*pos < s.size() && s[*pos] == close) {
+        ++*pos;
+        return Status::Ok();
+      }
+      while (true) {
+        SkipSpaces(s, pos);
+        if (*pos < s.size() && s[*pos] == close) {  // trailing comma
+          ++*pos;
+          return Status::Ok();
+        }
+        if (*pos < s.size() && s[*pos] == ',') {
+          return Status::Error(LineError(line, "empty item in a list"));
+        }
+        if (open == '[') {
+          out->items.emplace_back();
+          KERF_RETURN_IF_ERROR(ParseFlow(s, pos, depth + 1, line, &out->items.back()));
+        } else {
+          const size_t colon = s.find(':', *pos);
+          std::string key = colon == std::string::npos ? "" : Trim(s.substr(*pos, colon - *pos));
+          bool ok = !key.empty();
+          for (const char c : key) ok = ok && IsKeyChar(c);
+          if (!ok) return Status::Error(LineError(line, "expected 'key: value' in a flow map"));
+          if (out->Find(key) != nullptr) {
+            return Status::Error(LineError(line, "duplicate key " + key));
+          }
+          *pos = colon + 1;
+          out->entries.emplace_back(key, YamlNode());
+          KERF_RETURN_IF_ERROR(ParseFlow(s, pos, depth + 1, line, &out->entries.back().second));
+        }
+        SkipSpaces(s, pos);
+        if (*pos >= s.size()) return Status::Error(LineError(line, "mismatched brackets"));
+        if (s[*pos] == ',') {
+          ++*pos;
+          continue;
+        }
+        if (s[*pos] == close) {
+          ++*pos;
+          return Status::Ok();
+        }
+        return Status::Error(LineError(line, "mismatched brackets"));
+      }
+    }
+    if (open == ']' || open == '}') return Status::Error(LineError(line, "mismatched brackets"));
+    // Scalar up to the next top-level separator.
+    const size_t start = *pos;
+    char quote = 0;
+    while (*pos < s.size()) {
+      const char c = s[*pos];
+      if (quote) {
+        if (c == quote) quote = 0;
+      } else if (c == '"' || c == '\'') {
+        quote = c;
+      } else if (c == ',' || c == ']' || c == '}') {
+        break;
+      } else if (c == '[' || c == '{') {
+        return Status::Error(LineError(line, "mismatched brackets"));
+      }
+      ++*pos;
+    }
+    const std::string token = Trim(s.substr(start, *pos - start));
+    if (token.empty()) return Status::Error(LineError(line, "empty item in a list"));
+    return ParseScalar(token, line, out);
+  }
+
+  const std::vector<std::string>& raw_;
+  const std::vector<Line>& lines_;
+  size_t at_ = 0;
+  // "- key: value" re-reads the current line as "key: value" at a deeper
+  // indentation.
+  bool override_ = false;
+  int override_indent_ = 0;
+  std::string override_content_;
+};
+
 }  // namespace
+
+const YamlNode* YamlNode::Find(const std::string& key) const {
+  if (kind != Kind::kMap) return nullptr;
+  for (const auto& [k, v] : entries) {
+    if (k == key) return &v;
+  }
+  return nullptr;
+}
 
 bool ParseYamlNumber(const std::string& token, double* value) {
   if (token.empty() || token.size() > 64) return false;
@@ -173,137 +436,13 @@ bool ParseYamlNumber(const std::string& token, double* value) {
   return true;
 }
 
-Status ParseOpenCvYaml(const std::string& text, YamlDocument* document) {
-  document->entries.clear();
-  std::vector<std::string> lines;
-  {
-    size_t start = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;  // byte order mark
-    while (start <= text.size()) {
-      size_t end = text.find('\n', start);
-      if (end == std::string::npos) end = text.size();
-      std::string line = text.substr(start, end - start);
-      if (!line.empty() && line.back() == '\r') line.pop_back();
-      lines.push_back(line);
-      start = end + 1;
-    }
-  }
-  bool seen_content = false, seen_document_start = false;
-  int top_indent = -1;
-  YamlEntry* current = nullptr;  // the top-level entry nested lines belong to
-  int skip_depth = 0;            // open brackets in skipped nested lines
-  for (size_t li = 0; li < lines.size(); ++li) {
-    const int line_no = static_cast<int>(li) + 1;
-    const std::string raw = lines[li];
-    const size_t first_char = raw.find_first_not_of(" \t");
-    if (first_char != std::string::npos && raw.find('\t') < first_char) {
-      return Status::Error(LineError(line_no, "tabs are not allowed for indentation"));
-    }
-    const std::string line = StripComment(raw);
-    const std::string trimmed = Trim(line);
-    if (trimmed.empty()) continue;
-    if (skip_depth > 0) {  // inside a multi-line flow collection of a skipped value
-      for (const char c : trimmed) skip_depth += (c == '[' || c == '{') - (c == ']' || c == '}');
-      continue;
-    }
-    if (trimmed[0] == '%') {
-      if (seen_content) return Status::Error(LineError(line_no, "directive after content"));
-      continue;
-    }
-    if (trimmed.compare(0, 3, "---") == 0 && line.compare(0, 3, "---") == 0) {
-      if (trimmed.size() > 3) {
-        return Status::Error(LineError(line_no, "unexpected text after '---'"));
-      }
-      if (seen_document_start || seen_content) {
-        return Status::Error(LineError(line_no, "more than one YAML document"));
-      }
-      seen_document_start = true;
-      continue;
-    }
-    if (trimmed == "...") break;
-    const int indent = static_cast<int>(line.find_first_not_of(' '));
-    if (top_indent < 0) top_indent = indent;
-    seen_content = true;
-    if (indent < top_indent) return Status::Error(LineError(line_no, "bad indentation"));
-
-    if (indent == top_indent) {
-      std::string key, value;
-      if (!SplitKey(trimmed, &key, &value)) {
-        return Status::Error(LineError(line_no, "expected 'key: value', got '" + trimmed + "'"));
-      }
-      if (document->entries.count(key)) {
-        return Status::Error(LineError(line_no, "duplicate key " + key));
-      }
-      YamlEntry& entry = document->entries[key];
-      entry.line = line_no;
-      current = &entry;
-      if (value.rfind("!!opencv-matrix", 0) == 0) {
-        if (Trim(value.substr(15)).size() > 0) {
-          return Status::Error(LineError(line_no, "unexpected text after !!opencv-matrix"));
-        }
-        entry.kind = YamlEntry::Kind::kMatrix;
-      } else if (!value.empty() && value[0] == '[') {
-        std::string content, rest;
-        const size_t pos = line.find('[');
-        KERF_RETURN_IF_ERROR(CollectFlow(lines, &li, pos, '[', ']', &content, &rest));
-        if (!rest.empty()) {
-          return Status::Error(LineError(static_cast<int>(li) + 1, "unexpected text after ']'"));
-        }
-        entry.kind = YamlEntry::Kind::kFlowSequence;
-        KERF_RETURN_IF_ERROR(SplitItems(content, line_no, &entry.items));
-      } else if (!value.empty() && value[0] == '{') {
-        std::string content, rest;
-        KERF_RETURN_IF_ERROR(CollectFlow(lines, &li, line.find('{'), '{', '}', &content, &rest));
-        entry.kind = YamlEntry::Kind::kOther;
-      } else if (value.empty() || value[0] == '!' || value[0] == '&' || value[0] == '*' ||
-                 value[0] == '|' || value[0] == '>') {
-        entry.kind = YamlEntry::Kind::kOther;  // nested or unsupported: skipped
-      } else {
-        KERF_RETURN_IF_ERROR(ParseScalar(value, line_no, &entry));
-      }
-      continue;
-    }
-
-    // Nested line.
-    if (current == nullptr)
-      return Status::Error(LineError(line_no, "indented line before any key"));
-    if (current->kind != YamlEntry::Kind::kMatrix) {
-      for (const char c : trimmed) skip_depth += (c == '[' || c == '{') - (c == ']' || c == '}');
-      if (skip_depth < 0) skip_depth = 0;
-      continue;
-    }
-    std::string field, value;
-    if (!SplitKey(trimmed, &field, &value)) {
-      return Status::Error(LineError(line_no, "expected a matrix field (rows, cols, dt, data)"));
-    }
-    if (field == "rows" || field == "cols" || field == "dt") {
-      std::string& slot = field == "rows"   ? current->rows
-                          : field == "cols" ? current->cols
-                                            : current->dt;
-      if (!slot.empty())
-        return Status::Error(LineError(line_no, "duplicate matrix field " + field));
-      if (value.empty()) return Status::Error(LineError(line_no, "empty matrix field " + field));
-      slot = value;
-    } else if (field == "data") {
-      if (current->has_data)
-        return Status::Error(LineError(line_no, "duplicate matrix field data"));
-      if (value.empty() || value[0] != '[') {
-        return Status::Error(LineError(line_no, "matrix data must be a [ ... ] list"));
-      }
-      std::string content, rest;
-      KERF_RETURN_IF_ERROR(CollectFlow(lines, &li, line.find('['), '[', ']', &content, &rest));
-      if (!rest.empty()) {
-        return Status::Error(LineError(static_cast<int>(li) + 1, "unexpected text after ']'"));
-      }
-      if (content.find_first_of("[{") != std::string::npos) {
-        return Status::Error(LineError(line_no, "matrix data must be a flat list of numbers"));
-      }
-      KERF_RETURN_IF_ERROR(SplitItems(content, line_no, &current->items));
-      current->has_data = true;
-    } else {
-      return Status::Error(LineError(line_no, "unknown matrix field " + field));
-    }
-  }
-  return Status::Ok();
+Status ParseOpenCvYaml(const std::string& text, YamlNode* root) {
+  *root = YamlNode();
+  std::vector<std::string> raw;
+  std::vector<Line> lines;
+  KERF_RETURN_IF_ERROR(SplitLines(text, &raw, &lines));
+  Parser parser(raw, lines);
+  return parser.ParseDocument(root);
 }
 
 }  // namespace kerf

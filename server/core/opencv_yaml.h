@@ -1,48 +1,57 @@
-// A small reader for the subset of OpenCV FileStorage YAML that calibration
-// files use: top-level `key: value` scalars, flow sequences and
-// `!!opencv-matrix` blocks (rows, cols, dt, data; data may wrap lines).
+// A small reader for the block YAML that camera calibration files use:
+// OpenCV FileStorage files (`%YAML:1.0`, `!!opencv-matrix` blocks), TSLAM's
+// and UcoSLAM's files (the same, sometimes `key:value` without the space),
+// ROS `camera_info` YAML (nested `rows/cols/data` maps) and Kalibr camchains
+// (`cam0:` maps with flow lists and `- [..]` block sequences).
 //
-// Why not cv::FileStorage: its parser hangs (an endless loop in
-// FileStorage::Impl::open) or throws std::length_error on some malformed
-// files (found by fuzzing; e.g. "%YAML:1.\n---i:1\nima-\n " never returns),
-// and Kerf's rule is that bad input never crashes or hangs. This reader is a
-// single forward pass over the lines, so it always terminates.
+// Why not cv::FileStorage or yaml-cpp: OpenCV 4.6's parser hangs (an endless
+// loop in FileStorage::Impl::open) or throws std::length_error on some
+// malformed files (found by fuzzing; e.g. "%YAML:1.\n---i:1\nima-\n " never
+// returns), OpenCV's `%YAML:1.0` directive and TSLAM's `key:value` are not
+// YAML that yaml-cpp accepts, and both recurse without a depth limit. This
+// reader makes one forward pass over the lines with nesting bounded by
+// kMaxYamlDepth, so it always terminates and never exhausts the stack.
 //
-// Other top-level keys (nested maps, sequences, other tags) are skipped by
-// indentation, as OpenCV users add their own (calibration_time, ...). Also
-// accepted: `key:value` without the space (TSLAM's example file), a missing
-// `%YAML:1.0` line, comments, quoted strings, .nan/.inf.
+// Supported: block maps and sequences by indentation (a sequence may sit at
+// its key's indentation, as PyYAML writes it), flow lists and maps spanning
+// lines, plain and quoted scalars, tags (`!!opencv-matrix` is kept in
+// `tag`), comments, one document (`---`, `...`), directives, a byte order
+// mark. Block scalars (`|`, `>`) and anchors/aliases are read as kOther
+// without their content (no calibration key uses them). Duplicate keys are
+// errors.
 #pragma once
 
-#include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "server/core/status.h"
 
 namespace kerf {
 
-struct YamlEntry {
-  enum class Kind { kScalar, kFlowSequence, kMatrix, kOther };
-  Kind kind = Kind::kOther;
-  int line = 0;  // 1-based line of the key
+constexpr int kMaxYamlDepth = 16;
 
-  std::string scalar;  // kScalar (without quotes)
+struct YamlNode {
+  enum class Kind { kNull, kScalar, kSequence, kMap, kOther };
+  Kind kind = Kind::kNull;
+  int line = 0;     // 1-based line where the node starts
+  std::string tag;  // e.g. "!!opencv-matrix"; empty when untagged
+
+  std::string scalar;  // kScalar, without quotes
   bool quoted = false;
 
-  std::vector<std::string> items;  // kFlowSequence, and kMatrix data (tokens)
+  std::vector<YamlNode> items;                            // kSequence
+  std::vector<std::pair<std::string, YamlNode>> entries;  // kMap, in file order
 
-  // kMatrix fields; empty strings when absent.
-  std::string rows, cols, dt;
-  bool has_data = false;
+  // The value of `key` in a map, nullptr when absent (or not a map).
+  const YamlNode* Find(const std::string& key) const;
+  bool IsScalar() const { return kind == Kind::kScalar; }
 };
 
-struct YamlDocument {
-  std::map<std::string, YamlEntry> entries;  // top-level keys
-};
-
-// Errors say "line N: what" (the caller adds the file name).
-Status ParseOpenCvYaml(const std::string& text, YamlDocument* document);
+// Parses the document into `root` (a kMap for every calibration file; an
+// empty document gives kNull). Errors say "line N: what" (the caller adds
+// the file name).
+Status ParseOpenCvYaml(const std::string& text, YamlNode* root);
 
 // A YAML number: decimal/scientific, or .nan / .inf / -.inf in any case.
 // No hex, no "inf"/"nan" words, no trailing text.

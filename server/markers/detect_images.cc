@@ -13,7 +13,11 @@ Status DetectImages(const DetectImagesOptions& options, const std::vector<std::s
                     std::ostream& out, std::ostream& err) {
   Camera camera;
   const bool have_camera = !options.calibration_path.empty();
-  if (have_camera) KERF_RETURN_IF_ERROR(ReadCalibration(options.calibration_path, &camera));
+  if (have_camera) {
+    CalibrationSource calibration;
+    KERF_RETURN_IF_ERROR(ReadCalibration(options.calibration_path, &camera, &calibration));
+    err << DescribeCalibration(camera, calibration) << "\n";
+  }
   MarkerDetectorOptions detector_options = options.detector;
   if (have_camera) detector_options.camera = camera;  // straight-edge fits (STag)
   std::unique_ptr<MarkerDetector> detector;

@@ -292,16 +292,34 @@ Status ReadEvalPoses(const std::string& path, std::vector<EvalPose>* poses) {
   poses->clear();
   std::vector<TumPose> tum;
   KERF_RETURN_IF_ERROR(ReadTumTrajectory(path, &tum));
+  // Kerf's extras: named columns of the sidecar (8-column files), or
+  // columns 9-11 `markers_used rms_px state` of files written before it.
+  int tags_column = 0, state_column = 2;
+  bool any_extra = false;
+  for (const TumPose& t : tum) any_extra = any_extra || !t.extra.empty();
+  if (!any_extra) {
+    std::vector<std::string> columns;
+    bool found = false;
+    KERF_RETURN_IF_ERROR(ReadTumSidecar(path, &tum, &columns, &found));
+    tags_column = state_column = -1;
+    for (size_t i = 0; i < columns.size(); ++i) {
+      if (columns[i] == "markers_used") tags_column = static_cast<int>(i);
+      if (columns[i] == "state") state_column = static_cast<int>(i);
+    }
+  }
+  auto column = [](const TumPose& t, int i) -> const std::string* {
+    return i >= 0 && i < static_cast<int>(t.extra.size()) ? &t.extra[i] : nullptr;
+  };
   for (const TumPose& t : tum) {
-    if (t.extra.size() >= 3 && t.extra[2] == "lost") continue;
+    if (const std::string* state = column(t, state_column); state && *state == "lost") continue;
     EvalPose p;
     p.timestamp = t.timestamp;
     p.T = t.T;
-    if (!t.extra.empty()) {
+    if (const std::string* tags_text = column(t, tags_column)) {
       try {
         size_t used = 0;
-        const int tags = std::stoi(t.extra[0], &used);
-        if (used == t.extra[0].size() && tags >= 0) p.tags = tags;
+        const int tags = std::stoi(*tags_text, &used);
+        if (used == tags_text->size() && tags >= 0) p.tags = tags;
       } catch (const std::exception&) {
         // Not Kerf's column layout: leave the tag count unknown.
       }

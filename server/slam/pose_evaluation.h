@@ -41,9 +41,11 @@ struct Operation {
 };
 
 // Reads a TUM trajectory (server/core/tum_trajectory.h) as evaluation poses.
-// Kerf's tracking columns are understood: the first extra column is the tag
-// count (markers used), and a line whose third extra column is "lost" is
-// skipped. Plain TUM files (evo, other SLAM systems) read with tags = -1.
+// Kerf's extras are understood from its sidecar (`poses.frames.csv`: the
+// `markers_used` column is the tag count, rows whose `state` is "lost" are
+// skipped) or, in 11-column files written before the sidecar, from columns
+// 9 and 11 (`markers_used rms_px state`). Plain TUM files (evo, other SLAM
+// systems) read with tags = -1.
 Status ReadEvalPoses(const std::string& path, std::vector<EvalPose>* poses);
 
 // ops.csv: a header row naming the columns (any order; `name`/`op`/`operation`,

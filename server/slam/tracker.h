@@ -120,9 +120,13 @@ struct TrackingResult {
   bool has_pose() const { return state != TrackingState::kLost; }
 };
 
-// Kerf's extra TUM columns for a tracked frame, after `qw`: markers used,
-// reprojection RMS (pixels, 3 decimals), state ("tracking"/"relocalized").
+// Kerf's per-pose extras for a tracked frame, written to the TUM sidecar
+// (server/core/tum_trajectory.h) under TrackingTumColumnNames(): markers
+// used, reprojection RMS (pixels, 3 decimals), state ("tracking"/"relocalized").
 std::vector<std::string> TrackingTumColumns(const TrackingResult& result);
+inline std::vector<std::string> TrackingTumColumnNames() {
+  return {"markers_used", "rms_px", "state"};
+}
 
 class Tracker {
  public:

@@ -5,6 +5,8 @@ kerf_test(sample_stats_test SOURCES sample_stats_test.cc LIBS kerf_core LABEL un
 kerf_test(atomic_file_test SOURCES atomic_file_test.cc LIBS kerf_core LABEL unit)
 kerf_test(camera_test SOURCES camera_test.cc LIBS kerf_core Ceres::ceres LABEL unit)
 kerf_test(calibration_io_test SOURCES calibration_io_test.cc LIBS kerf_core LABEL unit)
+kerf_test(calibration_conventions_test SOURCES calibration_conventions_test.cc LIBS kerf_core
+          LABEL unit)
 kerf_test(image_source_test SOURCES image_source_test.cc LIBS kerf_core LABEL unit)
 kerf_test(v4l2_support_test SOURCES v4l2_support_test.cc LIBS kerf_core LABEL unit)
 kerf_test(calibrate_test SOURCES calibrate_test.cc board_render.cc view_pose.cc LIBS kerf_core opencv_aruco LABEL unit TIMEOUT 120)

@@ -272,7 +272,7 @@ TEST(CalibrationIoErrors, InputsThatHangOrCrashOpenCVsParserAreErrors) {
   ExpectError(WriteText("hang.yml", "%YAML:1.\n---i:1\nima-\n "), "line 2: unexpected text");
   ExpectError(
       WriteText("length.yml", GoodFile("640", "rows: 3\n   : >3\n   dt: d\n   data: [ 1 ]")),
-      "line 7: expected a matrix field");
+      "line 7: expected 'key: value'");
   ExpectError(WriteText("tab.yml", "image_width: 640\n\trows: 3\n"), "tabs");
   ExpectError(WriteText("unterminated.yml",
                         GoodFile("640", "rows: 3\n   cols: 3\n   dt: d\n   data: [ 1, 2")),

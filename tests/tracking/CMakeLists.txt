@@ -19,3 +19,7 @@ kerf_test(tracking_rendered_test SOURCES rendered_tracking_test.cc
 kerf_test(tracking_cli_test SOURCES cli_test.cc LIBS kerf_cli LABEL unit TIMEOUT 60)
 kerf_test(tracking_pose_covariance_test SOURCES pose_covariance_test.cc
           LIBS kerf_tracking_test_support kerf_slam LABEL unit TIMEOUT 60)
+# A fisheye clip tracked through `kerf track` with TSLAM's `fisheye_model: 1`
+# calibration file (issue #20 item 5).
+kerf_test(tracking_calibration_convention_test SOURCES calibration_convention_tracking_test.cc
+          LIBS kerf_cli kerf_synth LABEL integration TIMEOUT 300)

@@ -200,10 +200,13 @@ for line in open(watch):
     if line.startswith("#") or len(f) < 15 or f[0] != tool or f[4].lower() != "ok":
         continue
     frame = int(f[3]) % len(gt)
-    seen.setdefault(frame, f[6:14])  # x y z qx qy qz qw markers (Kerf's TUM + tags column)
-with open(out, "w") as o:
+    seen.setdefault(frame, f[6:14])  # x y z qx qy qz qw markers
+# TUM with exactly 8 columns; the tag count goes to the sidecar kerf eval reads.
+with open(out, "w") as o, open(out[:-len(".tum")] + ".frames.csv", "w") as side:
+    side.write("timestamp,markers_used\n")
     for frame in sorted(seen):
-        o.write(gt[frame] + " " + " ".join(seen[frame]) + "\n")
+        o.write(gt[frame] + " " + " ".join(seen[frame][:7]) + "\n")
+        side.write(gt[frame] + "," + seen[frame][7] + "\n")
 sys.exit(0 if len(seen) > 3 else 1)
 PY
     fail "live poses of $tool (too few tracked frames in $OUT/watch.txt)"

@@ -246,7 +246,9 @@ int RunBenchTrack(int argc, char** argv) {
   auto map = std::make_shared<BeamMap>();
   if (Status s = ReadMapFile(map_path, map.get()); !s.ok()) return fail(s);
   Camera camera;
-  if (Status s = ReadCalibration(calib_path, &camera); !s.ok()) return fail(s);
+  CalibrationSource calibration;
+  if (Status s = ReadCalibration(calib_path, &camera, &calibration); !s.ok()) return fail(s);
+  std::fprintf(stderr, "%s\n", DescribeCalibration(camera, calibration).c_str());
   std::vector<Frame> frames;
   if (Status s = LoadFrames(io.input, io.max_frames, &frames); !s.ok()) return fail(s);
   if (frames[0].image.cols != camera.width || frames[0].image.rows != camera.height) {

@@ -346,8 +346,10 @@ int RunMapBuild(int argc, char** argv) {
       beam_id.empty() ? std::filesystem::path(out).stem().string() : beam_id;
   options.mapping.builder.software_version = std::string("kerf ") + KERF_VERSION;
   Camera camera;
-  s = ReadCalibration(calib, &camera);
+  CalibrationSource calibration;
+  s = ReadCalibration(calib, &camera, &calibration);
   if (!s.ok()) return Fail("", s.message());
+  std::fprintf(stderr, "%s\n", DescribeCalibration(camera, calibration).c_str());
   std::unique_ptr<MarkerDetector> detector;
   s = CreateMarkerDetector(detector_options, &detector);
   if (!s.ok()) return Fail("", s.message());
@@ -400,8 +402,7 @@ int RunMapBuild(int argc, char** argv) {
     for (const TrajectoryPose& p : report.trajectory) {
       poses.push_back({p.timestamp, p.T_beam_camera, {std::to_string(p.markers_used)}});
     }
-    s = WriteTumTrajectory(trajectory, poses,
-                           {"T_beam_camera from kerf map; extra column: markers used"});
+    s = WriteTumTrajectory(trajectory, poses, {"T_beam_camera from kerf map"}, {"markers_used"});
     if (!s.ok()) return Fail("", s.message());
   }
   std::printf("kerf map: %s -> %s\n  %s\n  detect %.2f s, track %.2f s, finish %.2f s\n",

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstdio>
 
+#include "server/core/calibration_io.h"
 #include "tools/kerf/commands.h"
 #include "tools/synth/scene.h"
 #include "tools/synth/sequence.h"
@@ -57,6 +58,8 @@ int RunSynth(int argc, char** argv) {
     std::fprintf(stderr, "kerf synth: %s\n", loaded.message().c_str());
     return 1;
   }
+  std::fprintf(stderr, "camera: %s from scene '%s'\n", DescribeCameraModel(scene.camera).c_str(),
+               scene.name.c_str());
   if (frames_override > 0) scene.trajectory.frames = frames_override;
   if (seed != 0) scene.seed = seed;
   options.images = !no_images;

@@ -100,8 +100,9 @@ class OverlaySink {
 int RunTrack(int argc, char** argv) {
   CLI::App app{
       "Track a camera against a stored beam map (markers only). Writes one TUM line per tracked "
-      "frame: timestamp tx ty tz qx qy qz qw markers_used rms_px state (T_beam_camera; state is "
-      "tracking or relocalized; lost frames have no line).",
+      "frame: timestamp tx ty tz qx qy qz qw (T_beam_camera; lost frames have no line), and "
+      "beside it OUTPUT.frames.csv: timestamp,markers_used,rms_px,state (tracking or "
+      "relocalized).",
       "kerf track"};
   std::string map_path, input, calib_path, out_path, stats_path, overlay_path, mesh_path;
   std::string timestamps_path, codebook, frame_log_path;
@@ -113,8 +114,11 @@ int RunTrack(int argc, char** argv) {
   app.add_option("--input", input,
                  "frames: an image folder (or DIR/*.png), a video file, or v4l2:/dev/videoN")
       ->required();
-  app.add_option("--calib", calib_path, "camera calibration (OpenCV FileStorage YAML)")->required();
-  app.add_option("-o,--output", out_path, "poses (TUM with Kerf's extra columns)")->required();
+  app.add_option("--calib", calib_path,
+                 "camera calibration (OpenCV/TSLAM YAML, ROS camera_info, Kalibr camchain)")
+      ->required();
+  app.add_option("-o,--output", out_path, "poses (TUM, 8 columns; extras in the .frames.csv)")
+      ->required();
   app.add_option("--stats", stats_path, "write latency percentiles and state counts (JSON)");
   app.add_option("--overlay", overlay_path,
                  "AR overlay: a video file (.mp4, .avi) or a folder (no extension) of PNGs");
@@ -168,8 +172,10 @@ int RunTrack(int argc, char** argv) {
   if (!s.ok()) return fail(s);
   if (map->markers.empty()) return fail(Status::Error(map_path + ": the map has no markers"));
   Camera camera;
-  s = ReadCalibration(calib_path, &camera);
+  CalibrationSource calibration;
+  s = ReadCalibration(calib_path, &camera, &calibration);
   if (!s.ok()) return fail(s);
+  std::fprintf(stderr, "%s\n", DescribeCalibration(camera, calibration).c_str());
   std::vector<TumPose> stamps;
   if (!timestamps_path.empty()) {
     s = ReadTumTrajectory(timestamps_path, &stamps);
@@ -299,7 +305,8 @@ int RunTrack(int argc, char** argv) {
   if (frames == 0) return fail(Status::Error(input + ": no frames"));
   s = WriteTumTrajectory(out_path, poses,
                          {"kerf track: T_beam_camera of " + map->beam_id + " (" + map_path + ")",
-                          "timestamp tx ty tz qx qy qz qw markers_used rms_px state"});
+                          "timestamp tx ty tz qx qy qz qw"},
+                         TrackingTumColumnNames());
   if (!s.ok()) return fail(s);
   if (!frame_log_path.empty()) {
     s = WriteFileAtomically(frame_log_path, frame_log);

@@ -91,13 +91,16 @@ int Run(int argc, char** argv) {
   mapping_options.keypoints = config.mapping_keypoints;
   mapping_options.reconstruct = ReconstructMappedBeam;
   auto mapping = std::make_shared<MappingEngine>(mapping_options);
-  auto images = [&store_root, &mapping](const ToolConfig& t, ToolSpec* spec) -> kerf::Status {
+  auto images = [&store_root, &mapping, &logger](const ToolConfig& t,
+                                                 ToolSpec* spec) -> kerf::Status {
     if (t.calibration.empty())
       return kerf::Status::Error("calibration: missing (image sources need one)");
     if (store_root.empty())
       return kerf::Status::Error("store: missing (the tracker needs the beam maps)");
     kerf::Camera camera;
-    KERF_RETURN_IF_ERROR(kerf::ReadCalibration(t.calibration, &camera));
+    kerf::CalibrationSource calibration;
+    KERF_RETURN_IF_ERROR(kerf::ReadCalibration(t.calibration, &camera, &calibration));
+    logger.Log(6, "tool " + t.tool_id + ": " + kerf::DescribeCalibration(camera, calibration));
     mapping->AddTool(t.tool_id, MappingTool{camera, t.family, t.tag_size});
     spec->source = MakeImageFrameSource(t.source, t.fps, t.preload);
     // A preloaded replay loops from memory: no pause at its end (a file that
