@@ -32,17 +32,23 @@ def main():
     ap.add_argument("--domain", type=int, default=96)
     ap.add_argument("--json")
     ap.add_argument("--work", default=None, help="work folder (default: a temporary one)")
+    ap.add_argument("--pose-only", action="store_true",
+                    help="two orbit tools at 30 fps instead of the rendered cameras (no AR frames): "
+                         "the pose path alone, not limited by tracking")
     args = ap.parse_args()
     os.environ["KERF_BUILD_DIR"] = os.path.abspath(args.build)
     os.environ.setdefault("KERF_SOURCE_DIR", os.path.abspath(os.path.join(HERE, "../..")))
     import kerf_web_testlib as lib
 
     work = args.work or tempfile.mkdtemp(prefix="kerf-web-bench-")
-    w = os.path.join(work, "workshop")
-    info = lib.render_workshop(w, frames=60)
-    tools = lib.image_tool("drill", w) + lib.image_tool("saw", w)
+    if args.pose_only:
+        tools, store, page = lib.orbit_tool("drill") + lib.orbit_tool("saw", radius=0.6), "", "3d"
+    else:
+        w = os.path.join(work, "workshop")
+        info = lib.render_workshop(w, frames=60)
+        tools, store, page = lib.image_tool("drill", w) + lib.image_tool("saw", w), info["store"], "ar/drill"
     rows = []
-    with lib.Kerfd(os.path.join(work, "kerfd"), args.domain, tools, store=info["store"],
+    with lib.Kerfd(os.path.join(work, "kerfd"), args.domain, tools, store=store,
                    web_extra=f"ar_fps: {args.ar_fps}") as k:
         time.sleep(3.0)  # preload and first tracking done
         load0 = os.getloadavg()[0]
@@ -54,9 +60,10 @@ def main():
             drivers = [lib.chrome(1280, 800) for _ in range(n)]
             try:
                 for d in drivers:
-                    d.get(k.url + "ar/drill")
+                    d.get(k.url + page)
                 for d in drivers:
-                    lib.wait_for(d, "kerf.ar.drawn >= 5", timeout=90)
+                    lib.wait_for(d, "kerf.stats.poses['drill'] > 5" +
+                                 ("" if args.pose_only else " && kerf.ar.drawn >= 5"), timeout=90)
                 time.sleep(2.0)
                 start = [d.execute_script(
                     "return {lat: kerf.stats.latenciesMs.length, drawn: kerf.ar.drawn, "
@@ -70,7 +77,7 @@ def main():
                 for d, s in zip(drivers, start):
                     r = d.execute_script(
                         "return {lat: kerf.stats.latenciesMs.slice(arguments[0]), drawn: kerf.ar.drawn, "
-                        "frames: kerf.stats.frames['drill'], poses: kerf.stats.poses['drill'], "
+                        "frames: kerf.stats.frames['drill'] || 0, poses: kerf.stats.poses['drill'] || 0, "
                         "status: kerf.stats.status}", s["lat"])
                     lat += r["lat"]
                     drawn.append((r["drawn"] - s["drawn"]) / args.seconds)
@@ -95,6 +102,7 @@ def main():
                 for d in drivers:
                     d.quit()
         result = {"kerfd_alone_cpu_percent": round(base * 100, 1), "load_average_alone": round(load0, 1),
+                  "pose_only": args.pose_only,
                   "ar_fps_config": args.ar_fps, "seconds": args.seconds, "rows": rows,
                   "cpus": os.cpu_count()}
     if args.json:
