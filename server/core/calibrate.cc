@@ -487,6 +487,7 @@ std::string CalibrationSummary::BriefReport() const {
     s << v.num_points << " points, RMS " << Fixed(v.rms, 4) << " px, " << (v.used ? "used" : v.note)
       << "\n";
   }
+  for (const std::string& why : skipped_images) s << "  skipped: " << why << "\n";
   return s.str();
 }
 
@@ -502,10 +503,13 @@ Status CalibrateFromImages(const CalibrationOptions& options, const BoardSpec& b
   std::vector<BoardDetection> detections;
   std::vector<std::string> names;
   cv::Size size;
+  std::vector<std::string> bad_frames;  // skipped, and listed in the summary
   while (true) {
     Frame frame;
     bool end = false;
-    KERF_RETURN_IF_ERROR(source->Next(&frame, &end));
+    KERF_RETURN_IF_ERROR(NextGoodFrame(source.get(), &frame, &end, [&](const Status& why) {
+      bad_frames.push_back(why.message());
+    }));
     if (end) break;
     const std::string name =
         frame.name.empty() ? "frame " + std::to_string(frame.index) : frame.name;
@@ -523,7 +527,15 @@ Status CalibrateFromImages(const CalibrationOptions& options, const BoardSpec& b
     names.push_back(name);
     if (progress) progress(static_cast<int>(frame.index), count, name, found);
   }
-  return CalibrateFromDetections(options, detections, size, names, summary).WithContext(images);
+  const Status calibrated =
+      CalibrateFromDetections(options, detections, size, names, summary).WithContext(images);
+  if (!calibrated.ok() && !bad_frames.empty()) {
+    return Status::Error(calibrated.message() + " (" + std::to_string(bad_frames.size()) +
+                         " images skipped, the first: " + bad_frames[0] + ")");
+  }
+  KERF_RETURN_IF_ERROR(calibrated);
+  summary->skipped_images = std::move(bad_frames);
+  return Status::Ok();
 }
 
 }  // namespace kerf

@@ -98,6 +98,8 @@ struct CalibrationSummary {
   double rms = 0.0;  // over the used views' points, pixels
   int num_used = 0;
   std::vector<CalibrationView> views;
+  // Images that did not decode (empty, corrupt, oversized): skipped, with why.
+  std::vector<std::string> skipped_images;
   // Multi-line: the camera, the RMS, then one line per view.
   std::string BriefReport() const;
 };

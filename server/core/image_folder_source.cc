@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 
+#include "server/core/image_decode.h"
+
 namespace kerf {
 namespace {
 
@@ -34,8 +36,15 @@ class ImageFolderSource : public ImageSource {
       return Status::Ok();
     }
     const std::string& file = files_[next_];
-    cv::Mat image = cv::imread(file, options_.grayscale ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR);
-    if (image.empty()) return Status::Error(file + ": not a readable image");
+    cv::Mat image;
+    const Status decoded =
+        ReadImageFile(file, options_.grayscale ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR, &image);
+    skipped_bad_frame_ = !decoded.ok();
+    if (!decoded.ok()) {
+      // One bad file costs one frame: the next call reads the file after it.
+      ++next_;
+      return decoded.WithContext("frame " + std::to_string(next_ - 1));
+    }
     frame->index = static_cast<int64_t>(next_);
     frame->timestamp = options_.start_time + static_cast<double>(next_) / options_.fps;
     frame->image = std::move(image);
@@ -48,12 +57,14 @@ class ImageFolderSource : public ImageSource {
     return "folder " + uri_ + " (" + std::to_string(files_.size()) + " images)";
   }
   int64_t FrameCount() const override { return static_cast<int64_t>(files_.size()); }
+  bool SkippedBadFrame() const override { return skipped_bad_frame_; }
 
  private:
   std::string uri_;
   std::vector<std::string> files_;
   ImageSourceOptions options_;
   size_t next_ = 0;
+  bool skipped_bad_frame_ = false;
 };
 
 }  // namespace

@@ -59,12 +59,23 @@ Status OpenUnbuffered(const std::string& uri, const ImageSourceOptions& options,
 
 }  // namespace
 
-Status ReadAllFrames(ImageSource* source, std::vector<Frame>* frames, int64_t max_frames) {
+Status NextGoodFrame(ImageSource* source, Frame* frame, bool* end_of_stream,
+                     const BadFrameFn& on_bad_frame) {
+  while (true) {
+    const Status s = source->Next(frame, end_of_stream);
+    if (s.ok() || !source->SkippedBadFrame()) return s;
+    if (on_bad_frame) on_bad_frame(s);
+  }
+}
+
+Status ReadAllFrames(ImageSource* source, std::vector<Frame>* frames, int64_t max_frames,
+                     const BadFrameFn& on_bad_frame) {
   frames->clear();
   while (true) {
     Frame frame;
     bool end = false;
-    KERF_RETURN_IF_ERROR(source->Next(&frame, &end));
+    KERF_RETURN_IF_ERROR(on_bad_frame ? NextGoodFrame(source, &frame, &end, on_bad_frame)
+                                      : source->Next(&frame, &end));
     if (end) return Status::Ok();
     if (static_cast<int64_t>(frames->size()) >= max_frames) {
       return Status::Error(source->Description() + ": more than " + std::to_string(max_frames) +
@@ -129,8 +140,9 @@ Status OpenImageSource(const std::string& uri, const ImageSourceOptions& options
   KERF_RETURN_IF_ERROR(options.Check().WithContext(uri + ": image source options"));
   if (uri.empty()) return Status::Error("empty image source URI");
   if (!options.preload) return OpenUnbuffered(uri, options, source);
-  if (uri.rfind("v4l2:", 0) == 0) {
-    return Status::Error(uri + ": preload is for finite sources (folders, videos), not cameras");
+  if (uri.rfind("v4l2:", 0) == 0 || IsStreamUrl(uri)) {
+    return Status::Error(
+        uri + ": preload is for finite sources (folders, videos), not cameras or streams");
   }
   std::unique_ptr<ImageSource> unbuffered;
   KERF_RETURN_IF_ERROR(OpenUnbuffered(uri, options, &unbuffered));
@@ -143,10 +155,21 @@ Status OpenImageSource(const std::string& uri, const ImageSourceOptions& options
   return Status::Ok();
 }
 
+bool IsStreamUrl(const std::string& uri) {
+  const size_t sep = uri.find("://");
+  if (sep == std::string::npos || sep < 2) return false;
+  for (size_t i = 0; i < sep; ++i) {
+    const unsigned char c = static_cast<unsigned char>(uri[i]);
+    if (!(std::isalnum(c) || c == '+' || c == '-' || c == '.')) return false;
+  }
+  return true;
+}
+
 namespace {
 
 Status OpenUnbuffered(const std::string& uri, const ImageSourceOptions& options,
                       std::unique_ptr<ImageSource>* source) {
+  if (IsStreamUrl(uri)) return OpenVideoStream(uri, options, source);
   const size_t colon = uri.find(':');
   if (colon != std::string::npos) {
     const std::string scheme = uri.substr(0, colon);

@@ -13,6 +13,8 @@
 //   DIR/*.jpg      the files matching a shell pattern (in the last component)
 //   FILE           a video file read with OpenCV videoio
 //   v4l2:/dev/videoN   a V4L2 camera (mmap streaming, MJPEG or YUYV)
+//   SCHEME://...   a network stream (rtsp://, http://, udp://, ...) read with
+//                  OpenCV videoio's FFmpeg backend, stamped on arrival
 //   SCHEME:REST    a scheme registered with RegisterImageSourceScheme, e.g.
 //                  synthetic:SCENE.json (registered by the synth library)
 #pragma once
@@ -84,7 +86,23 @@ class ImageSource {
   virtual std::string Description() const = 0;
   // Number of frames when known in advance, else -1.
   virtual int64_t FrameCount() const { return -1; }
+  // True when the error of the last Next() concerned that one frame only (an
+  // image file that is empty, corrupt or too large to decode, a video frame
+  // that does not decode) and the source has moved past it: the next call
+  // reads the following frame. Consumers count, log and skip such frames
+  // (NextGoodFrame); any other error means the source itself failed.
+  virtual bool SkippedBadFrame() const { return false; }
 };
+
+// Called with the error of each bad frame skipped (it names the file or the
+// frame and what was wrong).
+using BadFrameFn = std::function<void(const Status& error)>;
+
+// Next(), going past bad frames (ImageSource::SkippedBadFrame): each is handed
+// to `on_bad_frame`, then the following frame is read. Returns the errors of
+// the source itself.
+Status NextGoodFrame(ImageSource* source, Frame* frame, bool* end_of_stream,
+                     const BadFrameFn& on_bad_frame);
 
 // Creates a source for `rest` (the URI after "SCHEME:").
 using ImageSourceFactory = std::function<Status(
@@ -101,8 +119,11 @@ Status OpenImageSource(const std::string& uri, const ImageSourceOptions& options
                        std::unique_ptr<ImageSource>* source);
 
 // Reads every frame of `source` to its end (at most `max_frames`; more is an
-// error naming the source, so an endless source cannot exhaust memory).
-Status ReadAllFrames(ImageSource* source, std::vector<Frame>* frames, int64_t max_frames = 100000);
+// error naming the source, so an endless source cannot exhaust memory). With
+// `on_bad_frame`, bad frames are skipped and reported to it (NextGoodFrame);
+// without, the first one is an error.
+Status ReadAllFrames(ImageSource* source, std::vector<Frame>* frames, int64_t max_frames = 100000,
+                     const BadFrameFn& on_bad_frame = nullptr);
 
 // Serves `frames` (e.g. from ReadAllFrames) in order, then ends. The images
 // are shared, not copied: consumers must not write into them. Several
@@ -110,6 +131,10 @@ Status ReadAllFrames(ImageSource* source, std::vector<Frame>* frames, int64_t ma
 // nothing again).
 std::unique_ptr<ImageSource> MakeMemoryImageSource(std::shared_ptr<const std::vector<Frame>> frames,
                                                    std::string description);
+
+// True for "SCHEME://..." (SCHEME: 2+ letters, digits, '+', '-', '.'): a
+// stream URL, never a path.
+bool IsStreamUrl(const std::string& uri);
 
 // Natural-order comparison of file names: runs of digits compare as numbers.
 bool NaturalLess(const std::string& a, const std::string& b);

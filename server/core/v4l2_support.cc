@@ -4,6 +4,9 @@
 #include <cmath>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <string_view>
+
+#include "server/core/image_decode.h"
 
 namespace kerf {
 namespace {
@@ -139,14 +142,19 @@ Status DecodeV4l2Frame(uint32_t fourcc, int width, int height, int bytes_per_lin
   if (data == nullptr || size == 0) return Status::Error("empty frame buffer");
   if (width <= 0 || height <= 0) return Status::Error("invalid frame size");
   if (IsMjpeg(fourcc)) {
-    cv::Mat decoded;
-    try {
-      const cv::Mat buffer(1, static_cast<int>(size), CV_8U, const_cast<uint8_t*>(data));
-      decoded = cv::imdecode(buffer, grayscale ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR);
-    } catch (const cv::Exception& e) {
-      return Status::Error("MJPEG frame does not decode: " + e.err);
+    // The JPEG header's size is checked before decoding: a corrupt frame
+    // claiming a huge size must not allocate it.
+    const std::string_view bytes(reinterpret_cast<const char*>(data), size);
+    ImageHeader header;
+    if (ReadImageHeader(bytes, &header).ok() &&
+        (header.width != width || header.height != height)) {
+      return Status::Error("MJPEG frame header claims " + std::to_string(header.width) + "x" +
+                           std::to_string(header.height) + ", expected " + std::to_string(width) +
+                           "x" + std::to_string(height));
     }
-    if (decoded.empty()) return Status::Error("MJPEG frame does not decode");
+    cv::Mat decoded;
+    KERF_RETURN_IF_ERROR(DecodeImage(
+        bytes, "MJPEG frame", grayscale ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR, &decoded));
     if (decoded.cols != width || decoded.rows != height) {
       return Status::Error("MJPEG frame is " + std::to_string(decoded.cols) + "x" +
                            std::to_string(decoded.rows) + ", expected " + std::to_string(width) +

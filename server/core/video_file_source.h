@@ -14,4 +14,11 @@ namespace kerf {
 Status OpenVideoFile(const std::string& path, const ImageSourceOptions& options,
                      std::unique_ptr<ImageSource>* source);
 
+// A network stream ("rtsp://camera/stream", "http://..."), FFmpeg only, with
+// bounded waits (kStreamTimeoutMs to open and per frame). Frames are stamped
+// with the wall clock on arrival (Unix seconds): a live camera, not a replay.
+inline constexpr int kStreamTimeoutMs = 5000;
+Status OpenVideoStream(const std::string& url, const ImageSourceOptions& options,
+                       std::unique_ptr<ImageSource>* source);
+
 }  // namespace kerf

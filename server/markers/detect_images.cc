@@ -5,6 +5,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "server/core/calibration_io.h"
+#include "server/core/image_decode.h"
 #include "server/markers/marker_pose.h"
 
 namespace kerf {
@@ -24,9 +25,10 @@ Status DetectImages(const DetectImagesOptions& options, const std::vector<std::s
   }
   int failures = 0;
   for (const std::string& path : images) {
-    const cv::Mat image = cv::imread(path, cv::IMREAD_GRAYSCALE);
-    if (image.empty()) {
-      err << "kerf detect: cannot read image '" << path << "'\n";
+    cv::Mat image;
+    const Status read = ReadImageFile(path, cv::IMREAD_GRAYSCALE, &image);
+    if (!read.ok()) {
+      err << "kerf detect: cannot read image '" << path << "': " << read.message() << "\n";
       ++failures;
       continue;
     }
@@ -38,7 +40,14 @@ Status DetectImages(const DetectImagesOptions& options, const std::vector<std::s
       continue;
     }
     const auto t0 = std::chrono::steady_clock::now();
-    const std::vector<MarkerDetection> markers = detector->Detect(image);
+    std::vector<MarkerDetection> markers;
+    try {
+      markers = detector->Detect(image);
+    } catch (const std::exception& e) {  // one image never stops the others
+      err << "kerf detect: detecting markers in '" << path << "' failed: " << e.what() << "\n";
+      ++failures;
+      continue;
+    }
     const auto t1 = std::chrono::steady_clock::now();
     nlohmann::json line;
     line["image"] = path;

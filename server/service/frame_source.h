@@ -30,6 +30,10 @@ enum class ReadResult {
   kFrame,  // *frame filled
   kEnd,    // the file or sequence ended: the pipeline reports it and reopens
   kFault,  // device error: reported and retried
+  // One frame could not be decoded (an empty, corrupt or oversized image
+  // file): counted, logged (*message names it) and skipped; the source
+  // stays open and the next Read() delivers the frame after it.
+  kBadFrame,
 };
 
 // Capture: paced by the source itself (a camera's frame rate, or a replay's

@@ -2,11 +2,13 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
 
+#include "server/core/image_source.h"
 #include "server/service/requests.h"
 
 namespace kerf::service {
@@ -20,7 +22,11 @@ std::string Resolve(const std::string& base_dir, const std::string& path) {
 }
 
 // "tum:rel/path" -> "tum:<base>/rel/path"; other URIs with a path part too.
+// Names that are not paths stay as they are: built-in scenes
+// ("synthetic:builtin:NAME"), cameras, and URLs ("rtsp://host/stream").
 std::string ResolveSource(const std::string& base_dir, const std::string& source) {
+  if (IsSourceUrl(source)) return source;
+  if (source.rfind("synthetic:builtin:", 0) == 0) return source;
   for (const char* scheme : {"tum:", "synthetic:"}) {
     const std::string s(scheme);
     if (source.rfind(s, 0) == 0) return s + Resolve(base_dir, source.substr(s.size()));
@@ -44,13 +50,24 @@ Status Get(const YAML::Node& node, const char* key, const std::string& where, T*
 Status CheckKeys(const YAML::Node& node, const std::set<std::string>& known,
                  const std::string& where) {
   for (const auto& kv : node) {
-    const std::string key = kv.first.as<std::string>();
+    // A key that is not a scalar (`{[1, 2]: x}`, found by fuzzing) threw.
+    if (!kv.first.IsScalar()) {
+      return Status::Error(where + "line " + std::to_string(kv.first.Mark().line + 1) +
+                           ": a key must be a plain name");
+    }
+    const std::string key = kv.first.Scalar();
     if (!known.count(key)) return Status::Error(where + key + ": unknown key");
   }
   return Status::Ok();
 }
 
 }  // namespace
+
+// ParseKerfdConfig without its exception barrier.
+Status ParseKerfdConfigUnguarded(const std::string& text, const std::string& name,
+                                 const std::string& base_dir, KerfdConfig* c);
+
+bool IsSourceUrl(const std::string& source) { return IsStreamUrl(source); }
 
 int LogLevelFromName(const std::string& name) {
   if (name == "debug") return 7;
@@ -63,6 +80,17 @@ int LogLevelFromName(const std::string& name) {
 
 Status ParseKerfdConfig(const std::string& text, const std::string& name,
                         const std::string& base_dir, KerfdConfig* c) {
+  // yaml-cpp reports some malformed documents only when a node is used: the
+  // last barrier, so no input can end kerfd or --check-config with an abort.
+  try {
+    return ParseKerfdConfigUnguarded(text, name, base_dir, c);
+  } catch (const YAML::Exception& e) {
+    return Status::Error(name + ": line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
+}
+
+Status ParseKerfdConfigUnguarded(const std::string& text, const std::string& name,
+                                 const std::string& base_dir, KerfdConfig* c) {
   YAML::Node root;
   try {
     root = YAML::Load(text);
@@ -86,7 +114,9 @@ Status ParseKerfdConfig(const std::string& text, const std::string& name,
     return Status::Error(top + "log_level: '" + c->log_level +
                          "' (expected debug, info, notice, warning or error)");
   }
-  if (!(c->status_period_s > 0.0)) return Status::Error(top + "status_period_s: must be > 0");
+  if (!(c->status_period_s > 0.0) || !(c->status_period_s <= 3600.0)) {
+    return Status::Error(top + "status_period_s: must be in (0, 3600] seconds");
+  }
   c->store = Resolve(base_dir, c->store);
   if (const YAML::Node dds = root["dds"]) {
     const std::string where = top + "dds.";
@@ -132,14 +162,29 @@ Status ParseKerfdConfig(const std::string& text, const std::string& name,
       return Status::Error(where + "tool_id: '" + tc.tool_id + "' is used twice");
     }
     if (tc.source.empty()) return Status::Error(where + "source: missing");
-    if (!(tc.fps >= 0.0)) return Status::Error(where + "fps: must be >= 0");
-    if (!(tc.tag_size > 0.0)) return Status::Error(where + "tag_size: must be > 0 (metres)");
+    // Finite and bounded: `fps: .inf` once published 15,689 poses/s.
+    if (!(tc.fps >= 0.0) || !(tc.fps <= kMaxToolFps)) {
+      return Status::Error(where + "fps: must be in [0, " + std::to_string(int(kMaxToolFps)) +
+                           "] frames/s");
+    }
+    if (!(tc.tag_size > 0.0) || !(tc.tag_size <= 1.0)) {
+      return Status::Error(where + "tag_size: must be in (0, 1] metres");
+    }
+    for (int id : tc.markers) {
+      if (id < 0) {
+        return Status::Error(where + "markers: " + std::to_string(id) +
+                             " is not a marker id (ids are >= 0)");
+      }
+    }
+    if (tc.frames < 0) return Status::Error(where + "frames: must be >= 0 (0 = all)");
     if (tc.queue < 1 || tc.queue > 64) return Status::Error(where + "queue: must be 1..64");
     if (!tc.beam.empty() && tc.beam != "auto" && !IsValidId(tc.beam)) {
       return Status::Error(where + "beam: '" + tc.beam + "' is not a valid id");
     }
-    if (tc.preload && tc.source.rfind("v4l2:", 0) == 0) {
-      return Status::Error(where + "preload: only for image folders and video files, not cameras");
+    if (tc.preload && (tc.source.rfind("v4l2:", 0) == 0 || IsSourceUrl(tc.source))) {
+      return Status::Error(where +
+                           "preload: only for image folders and video files, not cameras or "
+                           "streams");
     }
     tc.source = ResolveSource(base_dir, tc.source);
     tc.calibration = Resolve(base_dir, tc.calibration);

@@ -47,6 +47,13 @@ Status LoadKerfdConfig(const std::string& path, KerfdConfig* config);
 Status ParseKerfdConfig(const std::string& yaml_text, const std::string& name,
                         const std::string& base_dir, KerfdConfig* config);
 
+// The largest `fps` a tool may ask for (frames/s).
+inline constexpr double kMaxToolFps = 1000.0;
+
+// "rtsp://host/stream", "http://...": a URL (SCHEME://...), handed to the
+// video backend as it is (never resolved as a path).
+bool IsSourceUrl(const std::string& source);
+
 // Syslog level number of a name ("info" -> 6); -1 for an unknown name.
 int LogLevelFromName(const std::string& name);
 

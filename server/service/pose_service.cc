@@ -200,7 +200,12 @@ ReplyMsg PoseService::FinishMapping(const RequestMsg& r, ToolSession* tool) {
     BeamRecord record;
     record.beam_id = beam_id;
     std::string mesh_error;
-    Status s = session->Finish(&record, &mesh_error);
+    Status s;
+    try {  // the mapping worker must survive whatever the map's BA throws
+      s = session->Finish(&record, &mesh_error);
+    } catch (const std::exception& e) {
+      s = Status::Error(std::string("mapping threw: ") + e.what());
+    }
     record.beam_id = beam_id;
     BeamRecord stored;
     if (s.ok()) s = catalog_->Put(record, &stored);

@@ -3,6 +3,7 @@
 #include <chrono>
 
 #include "idl/wire.h"
+#include "server/service/contained_pipeline.h"
 
 namespace kerf::service {
 
@@ -17,6 +18,8 @@ ToolSession::ToolSession(ToolSessionOptions options, std::unique_ptr<FrameSource
       log_(std::move(log)),
       queue_(options_.queue_capacity) {
   if (!log_) log_ = [](int, const std::string&) {};
+  source_ = ContainFrameSource(std::move(source_), options_.tool_id, log_);
+  tracker_ = ContainFrameTracker(std::move(tracker_), options_.tool_id, log_);
   if (!options_.initial_beam.empty()) {
     target_beam_ = options_.initial_beam;
     target_changed_ = true;
@@ -80,6 +83,15 @@ void ToolSession::CaptureLoop() {
         ++captured_;
       }
       queue_.Push(std::move(frame));
+      continue;
+    }
+    if (r == ReadResult::kBadFrame) {
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        ++bad_frames_;
+        camera_message_ = "skipped a bad frame: " + message;
+      }
+      log_(4, "tool " + options_.tool_id + ": skipped a bad frame: " + message);
       continue;
     }
     open = false;
@@ -257,6 +269,7 @@ ToolSnapshot ToolSession::Snapshot() const {
   s.frames_captured = captured_;
   s.frames_published = published_;
   s.camera_reopens = reopens_;
+  s.frames_bad = bad_frames_;
   s.mapping = mapping_ != nullptr;
   return s;
 }

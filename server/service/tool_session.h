@@ -63,6 +63,7 @@ struct ToolSnapshot {
   uint64_t frames_dropped = 0;
   uint32_t camera_reopens = 0;
   bool mapping = false;
+  uint64_t frames_bad = 0;  // frames that did not decode, skipped (ReadResult::kBadFrame)
 };
 
 class ToolSession {
@@ -130,6 +131,7 @@ class ToolSession {
   uint64_t captured_ = 0;
   uint64_t published_ = 0;
   uint32_t reopens_ = 0;
+  uint64_t bad_frames_ = 0;
   std::unique_ptr<MappingSession> mapping_;
   std::string mapping_beam_;
 };

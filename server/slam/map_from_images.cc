@@ -17,11 +17,16 @@ Status MapFromImages(const MapFromImagesOptions& options, const Camera& camera, 
   MapFromImagesTimings t;
   SegmentedMapBuilder builder(camera, options.mapping);
   const int64_t total = source->FrameCount();
+  auto skip_bad_frame = [&](const Status& why) {
+    ++t.bad_frames;
+    if (options.on_bad_frame) options.on_bad_frame(why);
+  };
   for (int64_t n = 0;; ++n) {
     if (options.max_frames > 0 && t.frames >= options.max_frames) break;
     Frame frame;
     bool end = false;
-    KERF_RETURN_IF_ERROR(source->Next(&frame, &end).WithContext(source->Description()));
+    KERF_RETURN_IF_ERROR(
+        NextGoodFrame(source, &frame, &end, skip_bad_frame).WithContext(source->Description()));
     if (end) break;
     if (n % options.frame_step != 0) continue;
     if (frame.image.cols != camera.width || frame.image.rows != camera.height) {
@@ -31,7 +36,14 @@ Status MapFromImages(const MapFromImagesOptions& options, const Camera& camera, 
                            std::to_string(camera.width) + "x" + std::to_string(camera.height));
     }
     auto t0 = std::chrono::steady_clock::now();
-    const std::vector<MarkerDetection> detections = detector->Detect(frame.image);
+    std::vector<MarkerDetection> detections;
+    try {
+      detections = detector->Detect(frame.image);
+    } catch (const std::exception& e) {
+      skip_bad_frame(Status::Error(source->Description() + ": frame " +
+                                   std::to_string(frame.index) + ": detection threw: " + e.what()));
+      continue;
+    }
     t.detect_seconds += Since(t0);
     std::vector<MarkerObservation> observations;
     for (const MarkerDetection& d : detections) {
@@ -45,7 +57,12 @@ Status MapFromImages(const MapFromImagesOptions& options, const Camera& camera, 
     ++t.frames;
     if (progress) progress(frame.index, total, result);
   }
-  if (t.frames == 0) return Status::Error(source->Description() + ": no frames");
+  if (t.frames == 0) {
+    return Status::Error(source->Description() + ": no frames" +
+                         (t.bad_frames > 0
+                              ? " that decode (" + std::to_string(t.bad_frames) + " bad)"
+                              : std::string()));
+  }
   const auto t0 = std::chrono::steady_clock::now();
   const Status status = builder.Finish(map, report);
   t.finish_seconds = Since(t0);

@@ -19,6 +19,9 @@ struct MapFromImagesOptions {
   SegmentedMapBuilderOptions mapping;
   int64_t max_frames = 0;  // 0 = the whole source
   int64_t frame_step = 1;  // use every n-th frame (fast sweeps of long videos)
+  // Frames that do not decode, or whose detection fails, are skipped, counted
+  // (MapFromImagesTimings::bad_frames) and handed to this (if set).
+  BadFrameFn on_bad_frame;
 };
 
 struct MapFromImagesTimings {
@@ -26,6 +29,7 @@ struct MapFromImagesTimings {
   double detect_seconds = 0.0;  // marker detection, all frames
   double track_seconds = 0.0;   // MapBuilder::AddFrame, all frames (local BA, keypoints)
   double finish_seconds = 0.0;  // global BA, quality check, trajectory
+  int64_t bad_frames = 0;       // skipped: unreadable images, failed detections
 };
 
 // Called after each frame: index, frames known in advance (-1 if not), the

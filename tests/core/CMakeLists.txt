@@ -14,3 +14,4 @@ kerf_test(calibrate_cli_test SOURCES calibrate_cli_test.cc board_render.cc LIBS 
 # The same check with the synthetic workshop's planar renderer (tools/synth).
 kerf_test(calibrate_synth_test SOURCES calibrate_synth_test.cc board_render.cc view_pose.cc
           LIBS kerf_core kerf_synth LABEL unit TIMEOUT 120)
+kerf_test(image_decode_test SOURCES image_decode_test.cc LIBS kerf_core LABEL unit)

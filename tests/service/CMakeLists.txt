@@ -62,3 +62,15 @@ kerf_test(service_engine_test SOURCES engine_test.cc
 kerf_test(mapping_engine_test SOURCES mapping_engine_test.cc
   LIBS kerf_service_engine kerf_synth kerf_reconstruct kerf_slam kerf_mapstore kerf_client kerf_idl
   LABEL integration TIMEOUT 120)
+
+# Containment in a real kerfd: a crafted PNG and a zero-byte frame in one
+# image tool's folder (issue #13).
+kerf_test(kerfd_bad_frames_test SOURCES loopback_env.cc kerfd_bad_frames_test.cc
+  LIBS kerf_client kerf_service kerf_mapstore opencv_imgcodecs LABEL integration TIMEOUT 120)
+add_dependencies(kerfd_bad_frames_test kerfd)
+# kerfd.yaml's semantic checks, and `kerfd --check-config` opening every source.
+kerf_test(kerfd_config_check_test SOURCES kerfd_config_check_test.cc
+  LIBS kerf_service LABEL unit TIMEOUT 60)
+kerf_test(kerfd_check_config_test SOURCES kerfd_check_config_test.cc
+  LIBS kerf_mapstore kerf_synth kerf_core LABEL integration TIMEOUT 180)
+add_dependencies(kerfd_check_config_test kerfd)

@@ -377,6 +377,9 @@ int RunMapBuild(int argc, char** argv) {
                  total > 0 ? std::to_string(total).c_str() : "", static_cast<long long>(tracked),
                  static_cast<long long>(keyframes), markers, done / std::max(sec, 1e-9));
   };
+  options.on_bad_frame = [](const Status& why) {
+    std::fprintf(stderr, "\nkerf map: skipped a bad frame: %s\n", why.message().c_str());
+  };
   BeamMap map;
   SegmentedMappingReport report;
   MapFromImagesTimings timings;

@@ -202,32 +202,47 @@ int RunTrack(int argc, char** argv) {
   std::vector<double> total_ms, detect_ms, pose_ms;
   std::string frame_log;
   int64_t frames = 0, tracking = 0, relocalized = 0, lost = 0, full_searches = 0;
-  int64_t markers_used = 0, outlier_reports = 0;
+  int64_t markers_used = 0, outlier_reports = 0, bad_frames = 0;
+  // Bad frames (unreadable files, another size) are counted, reported and
+  // skipped; an error that ends the input early still writes what was tracked.
+  auto skip_bad_frame = [&](const Status& why) {
+    ++bad_frames;
+    std::fprintf(stderr, "kerf track: skipped a bad frame: %s\n", why.message().c_str());
+  };
+  Status stopped_early;
   const int64_t expected = source->FrameCount();
   const auto wall_start = std::chrono::steady_clock::now();
   while (max_frames < 0 || frames < max_frames) {
     Frame frame;
     bool end = false;
-    s = source->Next(&frame, &end);
-    if (!s.ok()) return fail(s);
-    if (end) break;
+    stopped_early = NextGoodFrame(source.get(), &frame, &end, skip_bad_frame);
+    if (!stopped_early.ok() || end) break;
     if (frame.image.cols != camera.width || frame.image.rows != camera.height) {
-      return fail(Status::Error(input + ": frame " + std::to_string(frame.index) + " is " +
-                                std::to_string(frame.image.cols) + "x" +
-                                std::to_string(frame.image.rows) + " but " + calib_path +
-                                " is for " + std::to_string(camera.width) + "x" +
-                                std::to_string(camera.height)));
+      skip_bad_frame(Status::Error(input + ": frame " + std::to_string(frame.index) + " is " +
+                                   std::to_string(frame.image.cols) + "x" +
+                                   std::to_string(frame.image.rows) + " but " + calib_path +
+                                   " is for " + std::to_string(camera.width) + "x" +
+                                   std::to_string(camera.height)));
+      continue;
     }
     double timestamp = frame.timestamp;
     if (!stamps.empty()) {
       if (frame.index >= static_cast<int64_t>(stamps.size())) {
-        return fail(Status::Error(timestamps_path + ": has " + std::to_string(stamps.size()) +
-                                  " lines but the input has more frames"));
+        stopped_early = Status::Error(timestamps_path + ": has " + std::to_string(stamps.size()) +
+                                      " lines but the input has more frames");
+        break;
       }
       timestamp = stamps[frame.index].timestamp;
     }
     const cv::Mat gray = ToGray8(frame.image);
-    const TrackingResult r = tracker.ProcessImage(gray, timestamp);
+    TrackingResult r;
+    try {
+      r = tracker.ProcessImage(gray, timestamp);
+    } catch (const std::exception& e) {  // the frame is lost, the sequence goes on
+      r = TrackingResult{};
+      r.state = TrackingState::kLost;
+      r.message = std::string("tracking threw: ") + e.what();
+    }
     ++frames;
     total_ms.push_back(r.detect_ms + r.pose_ms);
     detect_ms.push_back(r.detect_ms);
@@ -272,15 +287,15 @@ int RunTrack(int argc, char** argv) {
     }
     if (!overlay_path.empty()) {
       if (!overlay_open) {
-        s = overlay.Open(overlay_path, source_options.fps, frame.image.size());
-        if (!s.ok()) return fail(s);
+        stopped_early = overlay.Open(overlay_path, source_options.fps, frame.image.size());
+        if (!stopped_early.ok()) break;
         overlay_open = true;
       }
       cv::Mat view = frame.image.channels() == 1 ? cv::Mat() : frame.image.clone();
       if (view.empty()) cv::cvtColor(frame.image, view, cv::COLOR_GRAY2BGR);
       DrawOverlay({}, camera, r, mesh_path.empty() ? nullptr : &contours, map.get(), &view);
-      s = overlay.Write(view, frame.index);
-      if (!s.ok()) return fail(s);
+      stopped_early = overlay.Write(view, frame.index);
+      if (!stopped_early.ok()) break;
     }
     if (!quiet && frames % 30 == 0) {
       std::fprintf(stderr, "\rkerf track: frame %lld%s  tracked %lld  lost %lld",
@@ -294,9 +309,14 @@ int RunTrack(int argc, char** argv) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   if (overlay_open) {
     s = overlay.Close();
-    if (!s.ok()) return fail(s);
+    if (!s.ok() && stopped_early.ok()) stopped_early = s;
   }
-  if (frames == 0) return fail(Status::Error(input + ": no frames"));
+  if (frames == 0) {
+    return fail(!stopped_early.ok() ? stopped_early
+                : bad_frames > 0    ? Status::Error(input + ": no readable frames (" +
+                                                    std::to_string(bad_frames) + " bad)")
+                                    : Status::Error(input + ": no frames"));
+  }
   s = WriteTumTrajectory(out_path, poses,
                          {"kerf track: T_beam_camera of " + map->beam_id + " (" + map_path + ")",
                           "timestamp tx ty tz qx qy qz qw markers_used rms_px state"});
@@ -318,6 +338,7 @@ int RunTrack(int argc, char** argv) {
         {"mean_markers_used",
          tracking + relocalized > 0 ? double(markers_used) / (tracking + relocalized) : 0.0},
         {"outlier_reports", outlier_reports},
+        {"bad_frames", bad_frames},
         {"latency_ms",
          {{"detect_and_pose", LatencyJson(total_ms)},
           {"detect", LatencyJson(detect_ms)},
@@ -332,6 +353,11 @@ int RunTrack(int argc, char** argv) {
       static_cast<long long>(frames), static_cast<long long>(tracking),
       static_cast<long long>(relocalized), static_cast<long long>(lost), Percentile(total_ms, 0.5),
       Percentile(total_ms, 0.99), out_path.c_str());
+  if (!stopped_early.ok()) {
+    std::fprintf(stderr, "kerf track: the input ended early: %s (wrote the %lld frames before)\n",
+                 stopped_early.message().c_str(), static_cast<long long>(frames));
+    return 1;
+  }
   if (tracking + relocalized == 0) {
     std::fprintf(stderr, "kerf track: no frame could be tracked against %s\n", map_path.c_str());
     return 1;

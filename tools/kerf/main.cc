@@ -2,6 +2,7 @@
 // functions; no argument parsing reaches into the algorithms.
 #include <cstdio>
 #include <cstring>
+#include <exception>
 #include <string>
 
 #include "tools/kerf/commands.h"
@@ -65,7 +66,15 @@ int main(int argc, char** argv) {
   const kerf::Status registered = kerf::synth::RegisterSyntheticImageSource();
   if (!registered.ok()) std::fprintf(stderr, "kerf: %s\n", registered.message().c_str());
   for (const Command& c : kCommands) {
-    if (argv[1] == std::string(c.name)) return c.run(argc - 1, argv + 1);
+    if (argv[1] != std::string(c.name)) continue;
+    // The last barrier: an exception is an error message and exit 1, never
+    // an abort (commands handle bad input themselves; this catches the rest).
+    try {
+      return c.run(argc - 1, argv + 1);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "kerf %s: fatal: %s\n", c.name, e.what());
+      return 1;
+    }
   }
   std::fprintf(stderr, "kerf: unknown command '%s'\n\n", argv[1]);
   PrintUsage(stderr);

@@ -17,7 +17,10 @@ namespace {
 class ImageFrameSource : public FrameSource {
  public:
   ImageFrameSource(std::string uri, double fps, bool preload)
-      : uri_(std::move(uri)), fps_(fps), preload_(preload), live_(uri_.rfind("v4l2:", 0) == 0) {}
+      : uri_(std::move(uri)),
+        fps_(fps),
+        preload_(preload),
+        live_(uri_.rfind("v4l2:", 0) == 0 || IsStreamUrl(uri_)) {}
 
   Status Open() override {
     source_.reset();
@@ -39,7 +42,10 @@ class ImageFrameSource : public FrameSource {
     std::unique_ptr<ImageSource> files;
     KERF_RETURN_IF_ERROR(OpenImageSource(uri_, options, &files));
     auto frames = std::make_shared<std::vector<kerf::Frame>>();
-    KERF_RETURN_IF_ERROR(ReadAllFrames(files.get(), frames.get()).WithContext(uri_ + ": preload"));
+    // Bad frames are skipped at preload; Read() reports each once.
+    KERF_RETURN_IF_ERROR(ReadAllFrames(files.get(), frames.get(), 100000, [this](const Status& s) {
+                           preload_bad_frames_.push_back(s.message());
+                         }).WithContext(uri_ + ": preload"));
     if (frames->empty()) return Status::Error(uri_ + ": preload: no frames");
     preloaded_ = std::move(frames);
     description_ = files->Description() + " (preloaded)";
@@ -54,12 +60,19 @@ class ImageFrameSource : public FrameSource {
       *message = uri_ + ": not open";
       return ReadResult::kFault;
     }
+    if (!preload_bad_frames_.empty()) {
+      *message = preload_bad_frames_.back();
+      preload_bad_frames_.pop_back();
+      return ReadResult::kBadFrame;
+    }
     kerf::Frame image;
     bool end = false;
     Status s = source_->Next(&image, &end);
     if (!s.ok()) {
       *message = s.message();
-      return ReadResult::kFault;
+      if (!source_->SkippedBadFrame()) return ReadResult::kFault;
+      ++index_;  // its time slot passes: the frames after it keep their pace
+      return ReadResult::kBadFrame;
     }
     if (end) {
       *message = uri_ + ": end of stream";
@@ -90,7 +103,8 @@ class ImageFrameSource : public FrameSource {
   bool preload_;
   bool live_;
   std::shared_ptr<const std::vector<kerf::Frame>> preloaded_;
-  std::string description_;  // a camera: its own pacing and mid-exposure stamps
+  std::string description_;                      // a camera: its own pacing and mid-exposure stamps
+  std::vector<std::string> preload_bad_frames_;  // skipped at preload, not yet reported
   std::unique_ptr<ImageSource> source_;
   uint64_t seq_ = 0;
   int64_t index_ = 0;

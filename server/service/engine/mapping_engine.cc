@@ -191,18 +191,27 @@ class EngineMappingSession : public MappingSession {
         wrong_size_text_ = std::to_string(image->cols) + "x" + std::to_string(image->rows);
         continue;
       }
-      std::vector<MarkerObservation> observations;
-      for (const MarkerDetection& d : detection_.Detect(*image)) {
-        if (!d.family.empty() && d.family != tool_.family) continue;
-        observations.push_back({d.id, d.corners});
+      // Contained: a frame whose detection or keyframe step throws is
+      // skipped and logged, never the end of kerfd (this is a worker thread).
+      try {
+        std::vector<MarkerObservation> observations;
+        for (const MarkerDetection& d : detection_.Detect(*image)) {
+          if (!d.family.empty() && d.family != tool_.family) continue;
+          observations.push_back({d.id, d.corners});
+        }
+        if (engine_.keypoints) {
+          builder_.AddFrame(static_cast<int64_t>(frame->seq), frame->exposure_time, observations,
+                            *image);
+        } else {
+          builder_.AddFrame(static_cast<int64_t>(frame->seq), frame->exposure_time, observations);
+        }
+        ++frames_;
+      } catch (const std::exception& e) {
+        if (engine_.log) {
+          engine_.log(3, "mapping " + beam_id_ + " with " + tool_id_ + ": frame " +
+                             std::to_string(frame->seq) + " skipped: " + e.what());
+        }
       }
-      if (engine_.keypoints) {
-        builder_.AddFrame(static_cast<int64_t>(frame->seq), frame->exposure_time, observations,
-                          *image);
-      } else {
-        builder_.AddFrame(static_cast<int64_t>(frame->seq), frame->exposure_time, observations);
-      }
-      ++frames_;
     }
   }
 

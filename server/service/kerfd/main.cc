@@ -16,6 +16,7 @@
 #include "server/service/engine/image_pipeline.h"
 #include "server/service/engine/mapping_engine.h"
 #include "server/service/kerfd_config.h"
+#include "server/service/kerfd_config_check.h"
 #include "server/service/log.h"
 #include "server/service/pose_service.h"
 #include "server/service/tool_factory.h"
@@ -58,7 +59,13 @@ int Run(int argc, char** argv) {
   double run_for_s = 0.0;
   app.add_option("-c,--config", config_path, "configuration file (see deploy/kerfd.yaml)")
       ->required();
-  app.add_flag("--check-config", check_only, "validate the configuration and exit");
+  bool no_probe = false;
+  app.add_flag("--check-config", check_only,
+               "validate the configuration (the checks of a start, then every source opened "
+               "once and its first frame read) and exit: 0 OK, 2 not");
+  app.add_flag("--no-probe", no_probe,
+               "with --check-config: do not open the sources (systemd's ExecStartPre: a camera "
+               "plugged in after boot is retried by the running kerfd)");
   app.add_option("--run-for", run_for_s, "stop after this many seconds (tests, benchmarks)")
       ->check(CLI::NonNegativeNumber);
   app.set_version_flag("--version", KERF_VERSION);
@@ -70,6 +77,9 @@ int Run(int argc, char** argv) {
 
   KerfdConfig config;
   kerf::Status s = LoadKerfdConfig(config_path, &config);
+  // The same checks at start and with --check-config: files and folders the
+  // configuration names (kerfd_config_check.h).
+  if (s.ok()) s = CheckKerfdConfigFiles(config, config_path);
   if (!s.ok()) {
     std::fprintf(stderr, "kerfd: %s\n", s.message().c_str());
     return 2;
@@ -116,15 +126,25 @@ int Run(int argc, char** argv) {
     specs.push_back(std::move(spec));
   }
   if (check_only) {
-    std::printf("%s: OK (%zu tools)\n", config_path.c_str(), config.tools.size());
+    // Beyond the start's checks: every source opened once, its first frame read.
+    for (size_t i = 0; i < specs.size() && !no_probe; ++i) {
+      std::string note;
+      s = ProbeToolSource(specs[i].source.get(), &note);
+      const std::string where =
+          config_path + ": tools[" + std::to_string(i) + "] (" + config.tools[i].tool_id + ")";
+      if (!s.ok()) {
+        std::fprintf(stderr, "kerfd: %s: %s\n", where.c_str(), s.message().c_str());
+        return 2;
+      }
+      if (!note.empty())
+        std::fprintf(stderr, "kerfd: %s: warning: %s\n", where.c_str(), note.c_str());
+    }
+    std::printf("%s: OK (%zu tools%s)\n", config_path.c_str(), config.tools.size(),
+                no_probe ? ", sources not opened" : ", every source opened");
     return 0;
   }
 
   if (!config.dds_config.empty()) {
-    if (!std::filesystem::exists(config.dds_config)) {
-      logger.Log(3, config_path + ": dds.config: " + config.dds_config + " does not exist");
-      return 2;
-    }
     setenv("CYCLONEDDS_URI", ("file://" + config.dds_config).c_str(), 1);
   }
 

@@ -1,0 +1,2 @@
+tools:
+  - {tool_id: a, source: orbit, fps: .inf}

@@ -1,0 +1,2 @@
+tools:
+  - {tool_id: a, source: orb it,[1, -2]}
