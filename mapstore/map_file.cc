@@ -1,14 +1,18 @@
 #include "mapstore/map_file.h"
 
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include <set>
+#include <sstream>
 
 #include "mapstore/crc32.h"
 #include "mapstore/proto/kerf_map.pb.h"
 #include "server/core/atomic_file.h"
+#include "server/core/marker_families.h"
 
 namespace kerf {
 namespace {
@@ -36,6 +40,28 @@ uint64_t GetLE(const char* p, int n) {
 
 bool Finite(double v) { return std::isfinite(v); }
 bool Finite(const Eigen::Vector3d& v) { return v.allFinite(); }
+
+std::string Format(const Eigen::Vector3d& v) {
+  std::ostringstream s;
+  s << "(" << v.x() << ", " << v.y() << ", " << v.z() << ")";
+  return s.str();
+}
+
+// A rigid pose near the beam: finite, a rotation (orthonormal, det +1), a
+// translation within kMaxMapExtent.
+Status CheckPose(const Rigid3d& T, const std::string& field) {
+  if (!T.matrix().allFinite()) return Status::Error(field + ": non-finite pose");
+  const Eigen::Matrix3d R = T.linear();
+  if ((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-6 ||
+      R.determinant() < 0) {
+    return Status::Error(field + ": not a rotation");
+  }
+  if (T.translation().cwiseAbs().maxCoeff() > kMaxMapExtent) {
+    return Status::Error(field + ": position " + Format(T.translation()) + " is more than " +
+                         std::to_string(int(kMaxMapExtent)) + " m from the beam origin");
+  }
+  return Status::Ok();
+}
 
 void ToProto(const Rigid3d& T, mapfile::Pose* pose) {
   Eigen::Quaterniond q(T.linear());
@@ -212,9 +238,19 @@ Status FromProto(const mapfile::BeamMapFile& file, BeamMap* map) {
 }  // namespace
 
 Status ValidateBeamMap(const BeamMap& map) {
-  if (!(map.tag_size > 0.0) || !std::isfinite(map.tag_size)) {
-    return Status::Error("tag_size: " + std::to_string(map.tag_size) + " m, must be > 0");
+  if (!(map.tag_size > 0.0) || !(map.tag_size <= kMaxMapTagSize)) {
+    return Status::Error("tag_size: " + std::to_string(map.tag_size) + " m, must be in (0, " +
+                         std::to_string(kMaxMapTagSize) + "]");
   }
+  if (map.family.empty()) {
+    return Status::Error("family: empty (the marker family of the tags, e.g. stag-hd11)");
+  }
+  if (!IsKnownMarkerFamily(map.family)) {
+    return Status::Error("family: '" + map.family +
+                         "' is not a marker family Kerf knows (stag-hd11..stag-hd23, "
+                         "apriltag-36h11, aruco-4x4_50, ...)");
+  }
+  if (map.markers.empty()) return Status::Error("markers: the map has no markers");
   std::set<int> ids;
   for (size_t i = 0; i < map.markers.size(); ++i) {
     const MapMarker& m = map.markers[i];
@@ -222,9 +258,23 @@ Status ValidateBeamMap(const BeamMap& map) {
         "markers[" + std::to_string(i) + "] (id " + std::to_string(m.id) + ")";
     if (m.id < 0) return Status::Error(field + ": negative marker id");
     if (!ids.insert(m.id).second) return Status::Error(field + ": duplicate marker id");
-    if (!m.T_beam_marker.matrix().allFinite()) return Status::Error(field + ": non-finite pose");
+    KERF_RETURN_IF_ERROR(CheckPose(m.T_beam_marker, field + ".T_beam_marker"));
     for (const Eigen::Vector3d& c : m.corners) {
       if (!Finite(c)) return Status::Error(field + ": non-finite corner");
+      if (c.cwiseAbs().maxCoeff() > kMaxMapExtent) {
+        return Status::Error(field + ": corner " + Format(c) + " is more than " +
+                             std::to_string(int(kMaxMapExtent)) + " m from the beam origin");
+      }
+    }
+    // The pose and the corners are two copies of one thing: a map whose
+    // copies disagree is corrupt (or edited), whichever one is right.
+    const std::array<Eigen::Vector3d, 4> from_pose = MarkerCorners(m.T_beam_marker, map.tag_size);
+    double worst = 0.0;
+    for (int c = 0; c < 4; ++c) worst = std::max(worst, (from_pose[c] - m.corners[c]).norm());
+    if (worst > CornerPoseTolerance(map.tag_size)) {
+      return Status::Error(field + ": its corners are " + std::to_string(worst * 1000.0) +
+                           " mm from where its pose and the tag size put them (tolerance " +
+                           std::to_string(CornerPoseTolerance(map.tag_size) * 1000.0) + " mm)");
     }
   }
   for (size_t i = 0; i < map.keyframes.size(); ++i) {
@@ -233,9 +283,20 @@ Status ValidateBeamMap(const BeamMap& map) {
     if (!kf.T_beam_camera.matrix().allFinite() || !Finite(kf.timestamp)) {
       return Status::Error(field + ": non-finite pose or timestamp");
     }
-    for (const MarkerObservation& o : kf.observations) {
+    KERF_RETURN_IF_ERROR(CheckPose(kf.T_beam_camera, field + ".T_beam_camera"));
+    for (size_t j = 0; j < kf.observations.size(); ++j) {
+      const MarkerObservation& o = kf.observations[j];
+      const std::string obs = field + ".observations[" + std::to_string(j) + "]";
+      if (!ids.count(o.marker_id)) {
+        return Status::Error(obs + ": marker " + std::to_string(o.marker_id) +
+                             " is not one of the map's markers");
+      }
       for (const Eigen::Vector2d& c : o.corners) {
         if (!c.allFinite()) return Status::Error(field + ": non-finite observed corner");
+        if (c.cwiseAbs().maxCoeff() > kMaxObservedPixel) {
+          return Status::Error(obs + ": corner (" + std::to_string(c.x()) + ", " +
+                               std::to_string(c.y()) + ") px is not in any image");
+        }
       }
     }
     for (size_t j = 0; j < kf.keypoint_observations.size(); ++j) {
@@ -251,8 +312,16 @@ Status ValidateBeamMap(const BeamMap& map) {
     }
   }
   for (size_t i = 0; i < map.keypoints.size(); ++i) {
-    if (!Finite(map.keypoints[i].position_beam)) {
-      return Status::Error("keypoints[" + std::to_string(i) + "]: non-finite position");
+    const Keypoint& kp = map.keypoints[i];
+    const std::string field = "keypoints[" + std::to_string(i) + "]";
+    if (!Finite(kp.position_beam)) return Status::Error(field + ": non-finite position");
+    if (kp.position_beam.cwiseAbs().maxCoeff() > kMaxMapExtent) {
+      return Status::Error(field + ": position " + Format(kp.position_beam) + " is more than " +
+                           std::to_string(int(kMaxMapExtent)) + " m from the beam origin");
+    }
+    if (!kp.descriptor.empty() && kp.descriptor.size() != 32) {
+      return Status::Error(field + ": descriptor of " + std::to_string(kp.descriptor.size()) +
+                           " bytes, ORB's has 32");
     }
   }
   // An imported marker map may carry no calibration: empty params are allowed.
@@ -272,6 +341,8 @@ Status ValidateBeamMap(const BeamMap& map) {
       return Status::Error("camera: image size " + std::to_string(cam.width) + "x" +
                            std::to_string(cam.height) + " must be positive");
     }
+    std::string error;
+    if (!cam.IsValid(&error)) return Status::Error("camera: " + error);
   }
   return Status::Ok();
 }

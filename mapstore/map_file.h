@@ -13,6 +13,7 @@
 // anything that is not a .kmap file, with a message that says which.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <string>
 
@@ -38,8 +39,21 @@ Status ReadMapFile(const std::string& path, BeamMap* map);
 Status EncodeMap(const BeamMap& map, std::string* bytes);
 Status DecodeMap(const std::string& bytes, const std::string& source, BeamMap* map);
 
-// Checks what a reader relies on: a beam id, a family, tag_size > 0, finite
-// poses and corners, unique marker ids, camera params matching the model.
+// Bounds of a valid map (docs/formats.md, "What a reader checks").
+inline constexpr double kMaxMapTagSize = 1.0;     // metres
+inline constexpr double kMaxMapExtent = 1000.0;   // metres from the beam origin
+inline constexpr double kMaxObservedPixel = 1e5;  // |u|, |v| of an observed corner
+// How far (metres) a marker's stored corners may lie from the corners its
+// pose and the map's tag size give: 1 mm, or 5 % of the tag side if larger
+// (TSLAM's corners are fitted per corner, ours are exactly the pose's).
+inline double CornerPoseTolerance(double tag_size) { return std::max(0.001, 0.05 * tag_size); }
+
+// Checks what a reader relies on, and that the map means something: a known
+// marker family, 0 < tag_size <= 1 m, at least one marker, unique
+// non-negative marker ids, rigid poses and corners within 1 km of the beam,
+// each marker's corners agreeing with its pose (CornerPoseTolerance),
+// observations of the map's own markers only, keypoint indices and ORB
+// descriptors, camera params valid for the model. Errors name the field.
 Status ValidateBeamMap(const BeamMap& map);
 
 }  // namespace kerf

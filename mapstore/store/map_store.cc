@@ -22,6 +22,7 @@
 #include "mapstore/store/version_meta.h"
 #include "mapstore/tslam/tslam_markers.h"
 #include "server/core/atomic_file.h"
+#include "server/core/mesh_check.h"
 
 namespace kerf {
 
@@ -149,8 +150,10 @@ Status MapStore::AddVersion(const std::string& beam_id, const AddVersionRequest&
   if (!request.mesh_path.empty()) {
     TriangleMesh probe;
     KERF_RETURN_IF_ERROR(ReadPly(request.mesh_path, &probe).WithContext(context + ": mesh"));
+    KERF_RETURN_IF_ERROR(ValidateBeamMesh(probe).WithContext(context + ": " + request.mesh_path));
     KERF_RETURN_IF_ERROR(ReadFileToString(request.mesh_path, &mesh_bytes));
   }
+  if (request.mesh) KERF_RETURN_IF_ERROR(ValidateBeamMesh(*request.mesh).WithContext(context));
   if (!request.report_json.empty() && !nlohmann::json::accept(request.report_json)) {
     return Status::Error(context + ": the reconstruction report is not valid JSON");
   }

@@ -16,6 +16,8 @@
 #include "mapstore/store/version_meta.h"
 #include "mapstore/tslam/tslam_markers.h"
 #include "server/core/atomic_file.h"
+#include "server/core/mesh_check.h"
+#include "server/core/triangle_mesh.h"
 
 namespace kerf {
 
@@ -120,6 +122,12 @@ Status MapStore::ImportArchive(const std::string& archive_path, const std::strin
     }
     BeamMap map;
     KERF_RETURN_IF_ERROR(DecodeMap(p.files[kMapFileName], where + "/map.kmap", &map));
+    if (p.files.count(kMeshFileName)) {  // the same checks as a version added here
+      TriangleMesh mesh;
+      const std::string mesh_where = where + "/" + kMeshFileName;
+      KERF_RETURN_IF_ERROR(ParsePly(p.files[kMeshFileName], mesh_where, &mesh));
+      KERF_RETURN_IF_ERROR(ValidateBeamMesh(mesh).WithContext(mesh_where));
+    }
     p.ids = internal::MarkerIds(map);
     if (map.beam_id != beam_id) {  // imported under another name: keep files consistent
       map.beam_id = beam_id;

@@ -157,6 +157,8 @@ class MarkerListParser {
   std::string where_;
 };
 
+constexpr double kMaxTslamExtentM = 1000.0;
+
 Status CornersFromValue(const MarkerListParser::Value& value, const std::string& where,
                         double tag_size_m, TslamMarker* marker) {
   const std::string cwhere = where + ".corners";
@@ -173,6 +175,12 @@ Status CornersFromValue(const MarkerListParser::Value& value, const std::string&
       if (!v.is_number || !std::isfinite(v.number)) {
         return Status::Error(cwhere + "[" + std::to_string(c) + "][" + std::to_string(k) +
                              "]: not a finite number");
+      }
+      // In units of the tag side: a workshop beam is a few hundred at most.
+      if (std::abs(v.number) * tag_size_m > kMaxTslamExtentM) {
+        return Status::Error(cwhere + "[" + std::to_string(c) + "][" + std::to_string(k) +
+                             "]: " + std::to_string(v.number) + " tag sides is more than " +
+                             std::to_string(int(kMaxTslamExtentM)) + " m from the origin");
       }
       marker->corners[c][k] = v.number * tag_size_m;
     }
@@ -254,6 +262,7 @@ Status ReadTslamMarkers(const std::string& path, double tag_size_m, TslamMarkerM
     if (!status.ok()) return status.WithContext(path);
     const std::string where =
         "aruco_bc_markers[" + std::to_string(i) + "] (id " + std::to_string(marker.id) + ")";
+    if (marker.id < 0) return Status::Error(path + ": " + where + ": negative marker id");
     status = CornersFromValue(corners, where, tag_size_m, &marker);
     if (!status.ok()) return status.WithContext(path);
     if (!ids.insert(marker.id).second) {

@@ -225,8 +225,10 @@ Status ReadPly(const std::string& path, TriangleMesh* mesh) {
   if (!file) return Status::Error(path + ": cannot open");
   std::stringstream buffer;
   buffer << file.rdbuf();
-  const std::string data = buffer.str();
+  return ParsePly(buffer.str(), path, mesh);
+}
 
+Status ParsePly(const std::string& data, const std::string& path, TriangleMesh* mesh) {
   // Header: lines up to "end_header".
   size_t pos = 0;
   auto next_line = [&](std::string* line) {

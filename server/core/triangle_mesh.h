@@ -25,5 +25,7 @@ Status WritePly(const std::string& path, const TriangleMesh& mesh,
 Status WriteObj(const std::string& path, const TriangleMesh& mesh);
 // Reads vertex x,y,z (float or double) and faces (triangulating polygons).
 Status ReadPly(const std::string& path, TriangleMesh* mesh);
+// The same from the file's bytes (archive entries); `name` starts errors.
+Status ParsePly(const std::string& data, const std::string& name, TriangleMesh* mesh);
 
 }  // namespace kerf

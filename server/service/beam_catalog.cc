@@ -1,4 +1,5 @@
 #include "server/service/beam_catalog.h"
+#include "server/core/mesh_check.h"
 
 #include <algorithm>
 #include <filesystem>
@@ -72,6 +73,7 @@ Status LoadMeshFolder(const std::string& folder, BeamCatalog* catalog) {
     record.beam_id = ply.stem().string();
     auto mesh = std::make_shared<TriangleMesh>();
     KERF_RETURN_IF_ERROR(ReadPly(ply.string(), mesh.get()).WithContext("store folder " + folder));
+    KERF_RETURN_IF_ERROR(ValidateBeamMesh(*mesh).WithContext(ply.string()));
     record.mesh = std::move(mesh);
     fs::path ids = ply;
     ids.replace_extension(".ids");

@@ -8,3 +8,4 @@ kerf_test(store_concurrency_test SOURCES store_concurrency_test.cc LIBS kerf_map
 kerf_test(maps_cli_test SOURCES maps_cli_test.cc
   LIBS kerf_cli kerf_mapstore nlohmann_json::nlohmann_json LABEL integration TIMEOUT 120)
 kerf_test(store_paths_test SOURCES store_paths_test.cc LIBS kerf_mapstore LABEL unit)
+kerf_test(map_validation_test SOURCES map_validation_test.cc LIBS kerf_mapstore kerf_mapformat kerf_tslam_io LABEL unit)

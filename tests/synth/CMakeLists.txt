@@ -13,3 +13,6 @@ kerf_test(scene_renderer_test SOURCES scene_renderer_test.cc
 kerf_test(sequence_test SOURCES sequence_test.cc LIBS kerf_synth nlohmann_json::nlohmann_json LABEL unit)
 kerf_test(synthetic_image_source_test SOURCES synthetic_image_source_test.cc LIBS kerf_synth LABEL unit)
 kerf_test(joint_face_tags_test SOURCES joint_face_tags_test.cc LIBS kerf_synth LABEL unit)
+# Absurd scene values refused with the field named, also by the `kerf synth` binary.
+kerf_test(scene_check_test SOURCES scene_check_test.cc LIBS kerf_synth LABEL unit TIMEOUT 120)
+add_dependencies(scene_check_test kerf)

@@ -1,17 +1,60 @@
 #include "tools/synth/scene.h"
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
+#include <type_traits>
 
 #include "server/core/calibration_io.h"
+#include "tools/synth/scene_check.h"
 
 namespace kerf::synth {
 namespace {
 
 using nlohmann::json;
+
+// A JSON number that converts to T exactly.
+template <typename T>
+bool IsIntegerIn(const json& v) {
+  if (v.is_number_unsigned()) {
+    return v.get<uint64_t>() <= static_cast<uint64_t>(std::numeric_limits<T>::max());
+  }
+  if (v.is_number_integer()) {
+    const int64_t i = v.get<int64_t>();
+    if (std::is_unsigned_v<T>) return i >= 0;
+    return i >= static_cast<int64_t>(std::numeric_limits<T>::min()) &&
+           i <= static_cast<int64_t>(std::numeric_limits<T>::max());
+  }
+  const double d = v.get<double>();
+  return std::isfinite(d) && d == std::floor(d) &&
+         d >= static_cast<double>(std::numeric_limits<T>::min()) &&
+         d < static_cast<double>(std::numeric_limits<T>::max()) + 1.0;
+}
+
+template <typename T>
+struct IsVector : std::false_type {};
+template <typename U>
+struct IsVector<std::vector<U>> : std::true_type {};
+
+// False when v holds a number (or numbers) that T cannot hold exactly.
+template <typename T>
+bool NumbersFit(const json& v) {
+  if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
+    return !v.is_number() || IsIntegerIn<T>(v);
+  } else if constexpr (IsVector<T>::value) {
+    if (!v.is_array()) return true;
+    for (const json& e : v) {
+      if (!NumbersFit<typename T::value_type>(e)) return false;
+    }
+    return true;
+  } else {
+    return true;
+  }
+}
 
 // Reads the fields of one JSON object, remembering which keys were used so
 // that unknown (misspelt) keys are reported by Finish().
@@ -25,6 +68,13 @@ class ObjectReader {
   void Get(const std::string& key, T* out) {
     if (!status_.ok() || !j_.contains(key)) return;
     used_.insert(key);
+    // nlohmann converts 1e20 or -1 into an int/uint64 by a plain cast
+    // (undefined or wrapped): integers must be whole and in range.
+    if (!NumbersFit<T>(j_.at(key))) {
+      status_ = Status::Error(where_ + "." + key + ": " + j_.at(key).dump() +
+                              " is not an integer in range for this field");
+      return;
+    }
     try {
       *out = j_.at(key).get<T>();
     } catch (const std::exception& e) {
@@ -310,6 +360,7 @@ Status ParseScene(const std::string& json_text, const std::string& source, Scene
     r.Merge(er.Finish());
   }
   KERF_RETURN_IF_ERROR(r.Finish());
+  KERF_RETURN_IF_ERROR(CheckScene(s, source));
   *scene = std::move(s);
   return Status::Ok();
 }

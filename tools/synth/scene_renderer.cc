@@ -8,6 +8,7 @@
 
 #include "server/markers/marker_texture.h"
 #include "tools/synth/joint_cuts.h"
+#include "tools/synth/scene_check.h"
 
 namespace kerf::synth {
 namespace {
@@ -80,6 +81,9 @@ Status SceneRenderer::SharedCameraRays(const Camera& camera,
 }
 
 Status SceneRenderer::Init(const Scene& scene) {
+  // Every rendering starts here (kerf synth, synthetic: sources, tests), so
+  // scenes built in code or changed after parsing are bounded too.
+  KERF_RETURN_IF_ERROR(CheckScene(scene, "scene '" + scene.name + "'"));
   scene_ = scene;
   std::string error;
   if (!scene_.camera.IsValid(&error)) return Status::Error("scene camera: " + error);
