@@ -12,6 +12,16 @@ option(KERF_WERROR "Treat warnings as errors" ON)
 option(KERF_BUILD_TESTS "Build the test suite" ON)
 option(KERF_BUILD_BENCH "Build the benchmarks" ON)
 option(KERF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# libFuzzer targets (tests/fuzz, docs/fuzzing.md): clang only, the `fuzz` preset.
+option(KERF_FUZZ "Instrument everything for libFuzzer (clang) and link the fuzz targets with it" OFF)
+if(KERF_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "KERF_FUZZ needs clang (cmake --preset fuzz)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)

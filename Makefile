@@ -7,7 +7,7 @@ BUILD  := build/$(PRESET)
 # Lets ccache (when installed) reuse objects across clones in other folders.
 export CCACHE_BASEDIR := $(CURDIR)
 
-.PHONY: all deps configure build test demo bench asan format clean
+.PHONY: all deps configure build test demo bench asan fuzz format clean
 
 all: build
 
@@ -37,6 +37,15 @@ bench: build
 asan:
 	@$(MAKE) build PRESET=asan
 	@ctest --preset asan -j $(JOBS)
+
+# Coverage-guided fuzzing with libFuzzer (clang), FUZZ_SECONDS per target
+# (docs/fuzzing.md). `make test` runs a bounded, unguided pass of the same
+# targets in every build.
+FUZZ_SECONDS ?= 60
+fuzz: deps
+	@cmake --preset fuzz >/dev/null || cmake --preset fuzz
+	@cmake --build build/fuzz -j $(JOBS) --target kerf_fuzz_targets
+	@bash tests/fuzz/run-fuzzers.sh build/fuzz $(FUZZ_SECONDS)
 
 format:
 	@git ls-files '*.h' '*.cc' | xargs clang-format -i
