@@ -1,6 +1,7 @@
 #include "server/markers/detect_images.h"
 
 #include <chrono>
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -19,7 +20,9 @@ Status DetectImages(const DetectImagesOptions& options, const std::vector<std::s
   if (have_camera) detector_options.camera = camera;  // straight-edge fits (STag)
   std::unique_ptr<MarkerDetector> detector;
   KERF_RETURN_IF_ERROR(CreateMarkerDetector(detector_options, &detector));
-  if (options.marker_size < 0.0) return Status::Error("--marker-size must be > 0");
+  if (!(options.marker_size >= 0.0) || !std::isfinite(options.marker_size)) {
+    return Status::Error("--marker-size must be a finite number > 0 (metres)");
+  }
   if (options.marker_size > 0.0 && !have_camera) {
     return Status::Error("--marker-size needs --calib (poses need the camera model)");
   }

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "server/core/image_source.h"
+#include "server/core/marker_families.h"
 #include "server/service/requests.h"
 
 namespace kerf::service {
@@ -177,6 +178,11 @@ Status ParseKerfdConfigUnguarded(const std::string& text, const std::string& nam
       }
     }
     if (tc.frames < 0) return Status::Error(where + "frames: must be >= 0 (0 = all)");
+    if (!IsKnownMarkerFamily(tc.family)) {
+      return Status::Error(where + "family: '" + tc.family +
+                           "' is not a marker family Kerf knows (stag-hd11..stag-hd23, "
+                           "apriltag-36h11, aruco-4x4_50, ...)");
+    }
     if (tc.queue < 1 || tc.queue > 64) return Status::Error(where + "queue: must be 1..64");
     if (!tc.beam.empty() && tc.beam != "auto" && !IsValidId(tc.beam)) {
       return Status::Error(where + "beam: '" + tc.beam + "' is not a valid id");

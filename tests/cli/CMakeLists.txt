@@ -8,3 +8,6 @@ kerf_test(map_warped_cli_test SOURCES map_warped_cli_test.cc LIBS kerf_cli kerf_
 kerf_test(bad_image_cli_test SOURCES bad_image_cli_test.cc LIBS kerf_cli kerf_synth
           LABEL integration TIMEOUT 300)
 add_dependencies(bad_image_cli_test kerf)
+# Numeric options refuse nan/inf/negative counts before any work (issue #13).
+kerf_test(cli_numbers_test SOURCES cli_numbers_test.cc LABEL integration TIMEOUT 120)
+add_dependencies(cli_numbers_test kerf)

@@ -158,14 +158,16 @@ TEST(MapFile, RoundTripKeepsEveryField) {
   EXPECT_EQ(files, 1);
 }
 
-TEST(MapFile, EmptyMapRoundTrips) {
+// A map without markers is no map (issue #13: one was stored and made
+// current): neither written nor, crafted, read (map_validation_test).
+TEST(MapFile, EmptyMapIsRefused) {
   BeamMap map;
   map.beam_id = "empty";
   const auto path = testing::TempDir() / "empty.kmap";
-  ASSERT_TRUE(WriteMapFile(path.string(), map).ok());
-  BeamMap loaded;
-  ASSERT_TRUE(ReadMapFile(path.string(), &loaded).ok());
-  ExpectMapsEqual(map, loaded);
+  const Status s = WriteMapFile(path.string(), map);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("markers: the map has no markers"), std::string::npos) << s.message();
+  EXPECT_FALSE(std::filesystem::exists(path));
 }
 
 TEST(MapFile, OverwriteReplacesAtomically) {

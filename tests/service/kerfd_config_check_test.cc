@@ -37,6 +37,7 @@ TEST(KerfdConfigCheckTest, SemanticallyWrongValuesNameTheirField) {
       {"{tool_id: a, source: orbit, markers: [1, -3]}", "tools[0].markers: -3 is not a marker id"},
       {"{tool_id: a, source: orbit, frames: -5}", "tools[0].frames"},
       {"{tool_id: a, source: 'rtsp://cam/s', preload: true}", "tools[0].preload"},
+      {"{tool_id: a, source: orbit, family: stag-hd12}", "tools[0].family: 'stag-hd12'"},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.tool);

@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "server/markers/detect_images.h"
+#include "tools/kerf/cli_checks.h"
 #include "tools/kerf/commands.h"
 
 namespace kerf::cli {
@@ -25,7 +26,8 @@ int RunDetect(int argc, char** argv) {
                  "camera calibration (OpenCV YAML); with --marker-size adds marker poses");
   app.add_option("--marker-size", options.marker_size,
                  "marker size in metres (black square for STag/ArUco, border square for "
-                 "AprilTag) for poses");
+                 "AprilTag) for poses")
+      ->check(FinitePositive());
   app.add_option("--stag-codebook", options.detector.stag_codebook_path,
                  "STag codebook file or folder with HD<n>.txt (default: KERF_STAG_CODEBOOK_DIR, "
                  "the build's shared data, ../shared/data/stag)");

@@ -23,6 +23,7 @@
 #include "server/slam/map_interop.h"
 #include "server/slam/map_merge.h"
 #include "server/slam/map_quality.h"
+#include "tools/kerf/cli_checks.h"
 #include "tools/kerf/commands.h"
 
 namespace kerf::cli {
@@ -168,7 +169,7 @@ int RunMapImport(int argc, char** argv) {
   app.add_option("markers", yml, "TSLAM markers .yml")->required()->check(CLI::ExistingFile);
   app.add_option("--tag-size", tag_size, "tag side in metres (0.020 for TSLAM's stripes)")
       ->required()
-      ->check(CLI::PositiveNumber);
+      ->check(FinitePositive());
   app.add_option("--family", family, "marker family of the tags")->capture_default_str();
   app.add_option("--beam-id", beam_id, "beam id (default: the file name)");
   app.add_option("-o,--output", out, "the .kmap to write")->required();
@@ -307,7 +308,7 @@ int RunMapBuild(int argc, char** argv) {
   app.add_option("--family", detector_options.family, "marker family")->capture_default_str();
   app.add_option("--tag-size", options.mapping.builder.tag_size, "tag side, metres")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(FinitePositive());
   app.add_option("-o,--output", out, "the .kmap to write")->required();
   app.add_option("--beam-id", beam_id, "beam id (default: the output file name)");
   app.add_option("--ids", ids, "ids that belong to this beam, e.g. 100-199,300-310");
@@ -320,9 +321,10 @@ int RunMapBuild(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--tau-m", options.mapping.builder.keypoints.tau_m,
                  "tags in view at which keypoints get no weight (w_m = min(1, n/tau_m))")
-      ->check(CLI::PositiveNumber)
+      ->check(FinitePositive())
       ->capture_default_str();
-  app.add_option("--max-frames", options.max_frames, "use at most this many frames");
+  app.add_option("--max-frames", options.max_frames, "use at most this many frames")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--every", options.frame_step, "use every n-th frame")->check(CLI::PositiveNumber);
   app.add_option("--fps", fps, "frame rate of image folders, frames/s")->capture_default_str();
   app.add_option("--trajectory", trajectory, "also write the camera trajectory (TUM)");

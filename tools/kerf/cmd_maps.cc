@@ -15,6 +15,7 @@
 #include "mapstore/store/tslam_import.h"
 #include "mapstore/store/version_meta.h"
 #include "server/core/atomic_file.h"
+#include "tools/kerf/cli_checks.h"
 #include "tools/kerf/commands.h"
 
 namespace kerf::cli {
@@ -385,7 +386,7 @@ int RunMaps(int argc, char** argv) {
   imp->add_option("--as", o.as_beam, "beam id to import as (default: archive's / file stem)");
   imp->add_option("--tag-size", o.tag_size, "TSLAM YAML: metres per unit (tag side)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(FinitePositive());
   imp->add_option("--family", o.family, "TSLAM YAML: marker family (default stag-hd11)");
   imp->add_flag("--refuse-conflicts", o.refuse_conflicts,
                 "fail when another beam already owns one of the ids");

@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "server/reconstruct/reconstruct_io.h"
+#include "tools/kerf/cli_checks.h"
 #include "tools/kerf/commands.h"
 
 namespace kerf::cli {
@@ -21,6 +22,7 @@ int RunReconstruct(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   app.add_option("--tag-size", request.tag_size_m,
                  "tag side in metres, for TSLAM .yml maps (units of the tag side)")
+      ->check(FinitePositive())
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   app.add_option("-o,--output", request.mesh_path, "mesh to write: .ply (binary) or .obj");

@@ -25,6 +25,7 @@
 #include "server/markers/marker_detector.h"
 #include "server/slam/overlay.h"
 #include "server/slam/tracker.h"
+#include "tools/kerf/cli_checks.h"
 #include "tools/kerf/commands.h"
 
 namespace kerf::cli {
@@ -127,7 +128,8 @@ int RunTrack(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--timestamps", timestamps_path,
                  "take frame i's timestamp from line i of this TUM file (e.g. gt_poses.tum)");
-  app.add_option("--max-frames", max_frames, "stop after this many frames");
+  app.add_option("--max-frames", max_frames, "stop after this many frames")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--full-search-interval", options.full_search_interval,
                  "full-frame detection at least every N frames while tracking")
       ->capture_default_str()
@@ -140,11 +142,11 @@ int RunTrack(int argc, char** argv) {
   app.add_option("--inlier-px", options.pnp.inlier_threshold_px,
                  "a tag is an inlier when its corner RMS is below this (pixels)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(FinitePositive());
   app.add_option("--max-rms-px", options.max_rms_px,
                  "poses with a larger corner RMS are reported lost (pixels)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(FinitePositive());
   app.add_flag("--detector-lens", detector_lens,
                "give the marker detector the calibration (edges fitted in undistorted "
                "coordinates, as kerfd does)");
