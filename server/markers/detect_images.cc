@@ -1,10 +1,12 @@
 #include "server/markers/detect_images.h"
 
 #include <chrono>
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "server/core/calibration_io.h"
+#include "server/core/image_decode.h"
 #include "server/markers/marker_pose.h"
 
 namespace kerf {
@@ -22,15 +24,18 @@ Status DetectImages(const DetectImagesOptions& options, const std::vector<std::s
   if (have_camera) detector_options.camera = camera;  // straight-edge fits (STag)
   std::unique_ptr<MarkerDetector> detector;
   KERF_RETURN_IF_ERROR(CreateMarkerDetector(detector_options, &detector));
-  if (options.marker_size < 0.0) return Status::Error("--marker-size must be > 0");
+  if (!(options.marker_size >= 0.0) || !std::isfinite(options.marker_size)) {
+    return Status::Error("--marker-size must be a finite number > 0 (metres)");
+  }
   if (options.marker_size > 0.0 && !have_camera) {
     return Status::Error("--marker-size needs --calib (poses need the camera model)");
   }
   int failures = 0;
   for (const std::string& path : images) {
-    const cv::Mat image = cv::imread(path, cv::IMREAD_GRAYSCALE);
-    if (image.empty()) {
-      err << "kerf detect: cannot read image '" << path << "'\n";
+    cv::Mat image;
+    const Status read = ReadImageFile(path, cv::IMREAD_GRAYSCALE, &image);
+    if (!read.ok()) {
+      err << "kerf detect: cannot read image '" << path << "': " << read.message() << "\n";
       ++failures;
       continue;
     }
@@ -42,7 +47,14 @@ Status DetectImages(const DetectImagesOptions& options, const std::vector<std::s
       continue;
     }
     const auto t0 = std::chrono::steady_clock::now();
-    const std::vector<MarkerDetection> markers = detector->Detect(image);
+    std::vector<MarkerDetection> markers;
+    try {
+      markers = detector->Detect(image);
+    } catch (const std::exception& e) {  // one image never stops the others
+      err << "kerf detect: detecting markers in '" << path << "' failed: " << e.what() << "\n";
+      ++failures;
+      continue;
+    }
     const auto t1 = std::chrono::steady_clock::now();
     nlohmann::json line;
     line["image"] = path;
