@@ -12,6 +12,7 @@ set_target_properties(kerf_client PROPERTIES
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
   CXX_VISIBILITY_PRESET default)
 set_property(GLOBAL APPEND PROPERTY KERF_EXPORT_TARGETS kerf_client)
+add_library(Kerf::kerf_client ALIAS kerf_client)  # the installed name, in the tree too
 install(FILES client.h kerf_client.h one_euro_filter.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/client-sdk)
 
 # Examples built in the tree (not installed): the monitor.

@@ -1,4 +1,5 @@
-# find_package(Kerf) for installed builds: the client SDK and the engine libraries.
+# find_package(Kerf) for installed builds: the client SDK (kerf_client, kerf_idl)
+# and core (kerf_core, for clients that draw).
 include(CMakePackageConfigHelpers)
 set(KERF_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/Kerf)
 get_property(kerf_export_targets GLOBAL PROPERTY KERF_EXPORT_TARGETS)

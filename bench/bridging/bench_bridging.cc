@@ -27,6 +27,7 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <numbers>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -91,7 +92,7 @@ Result RunMapping(const Camera& camera, const Frames& frames, bool keypoints) {
       if (f > 0) {
         const Rigid3d gt_rel = frames.T_beam_camera[f - 1].inverse() * frames.T_beam_camera[f];
         dt_gt = gt_rel.translation().norm();
-        dr_gt = Eigen::AngleAxisd(gt_rel.linear()).angle() * 180 / M_PI;
+        dr_gt = Eigen::AngleAxisd(gt_rel.linear()).angle() * 180 / std::numbers::pi;
         if (fr.tracked && have_last) {
           const Rigid3d est_rel = last_est.inverse() * fr.T_beam_camera;
           dt_est = est_rel.translation().norm();

@@ -16,6 +16,7 @@
 #include <cstdlib>
 #include <ctime>
 #include <map>
+#include <numbers>
 #include <random>
 
 #include "server/core/sample_stats.h"
@@ -255,7 +256,8 @@ void BM_StagPoseJitter(benchmark::State& state) {
       if (!EstimateMarkerPose(camera, dets[0], 0.02, &poses).ok()) continue;
       const Rigid3d& T = poses.solutions[0].T_camera_marker;
       pos_err.push_back(1000.0 * (T.translation() - m.T_camera_marker.translation()).norm());
-      rot_err.push_back(RotationAngleBetween(T.linear(), m.T_camera_marker.linear()) * 180 / M_PI);
+      rot_err.push_back(RotationAngleBetween(T.linear(), m.T_camera_marker.linear()) * 180 /
+                        std::numbers::pi);
     }
   }
   auto rms = [](const std::vector<double>& v) {

@@ -39,10 +39,13 @@
 
 #include "client-sdk/client.h"
 #include "mapstore/store/map_store.h"
+#include "server/core/sample_stats.h"
 #include "server/slam/map_evaluation.h"
 #include "tools/testing/child_process.h"
 
 namespace {
+
+using kerf::Percentile;
 
 namespace fs = std::filesystem;
 using kerf::client::ToolPose;
@@ -179,12 +182,6 @@ double CpuSeconds(pid_t pid) {  // utime + stime of a process
   return ticks / static_cast<double>(sysconf(_SC_CLK_TCK));
 }
 
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5))];
-}
-
 struct ToolCounts {
   uint64_t published = 0, dropped = 0;
 };
@@ -266,7 +263,7 @@ void BM_ImagePipelineEndToEnd(benchmark::State& state) {
     double worst_p99 = 0;
     for (auto& [tool, v] : latency_ms) {
       all_ms.insert(all_ms.end(), v.begin(), v.end());
-      worst_p99 = std::max(worst_p99, Quantile(v, 0.99));
+      worst_p99 = std::max(worst_p99, Percentile(v, 0.99));
     }
     uint64_t dropped = 0, published = 0;
     for (const auto& [tool, n] : counts1) {
@@ -278,8 +275,8 @@ void BM_ImagePipelineEndToEnd(benchmark::State& state) {
     double load[3] = {0, 0, 0};
     getloadavg(load, 3);
     state.counters["samples"] = static_cast<double>(all_ms.size());
-    state.counters["p50_ms"] = Quantile(all_ms, 0.5);
-    state.counters["p99_ms"] = Quantile(all_ms, 0.99);
+    state.counters["p50_ms"] = Percentile(all_ms, 0.5);
+    state.counters["p99_ms"] = Percentile(all_ms, 0.99);
     state.counters["worst_tool_p99_ms"] = worst_p99;
     state.counters["fps_per_tool"] = static_cast<double>(all_ms.size()) / wall / tools;
     state.counters["tracked_pct"] = total > 0 ? 100.0 * ok / total : 0.0;

@@ -24,9 +24,12 @@
 #include <vector>
 
 #include "client-sdk/client.h"
+#include "server/core/sample_stats.h"
 #include "tools/testing/child_process.h"
 
 namespace {
+
+using kerf::Percentile;
 
 namespace fs = std::filesystem;
 using kerf::client::ToolPose;
@@ -50,12 +53,6 @@ ChildProcess Spawn(const std::vector<std::string>& args, const std::string& log)
   ChildProcess child;
   child.Start(args, {}, log);
   return child;
-}
-
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5))];
 }
 
 // A kerfd with `tools` orbit tools at `fps` (all tracking beam "bench" from
@@ -179,11 +176,11 @@ void BM_PosePublishToCallback(benchmark::State& state) {
     kerfd.Stop();
     const auto& v = lat["tool0"];
     state.counters["samples"] = v.size();
-    state.counters["p50_us"] = Quantile(v, 0.5) * 1e3;
-    state.counters["p99_us"] = Quantile(v, 0.99) * 1e3;
+    state.counters["p50_us"] = Percentile(v, 0.5) * 1e3;
+    state.counters["p99_us"] = Percentile(v, 0.99) * 1e3;
     // The tail beyond p99: one stall in 1000 samples does not move p99 much
     // but is what a head-of-line-blocked reliable reader would show.
-    state.counters["max_us"] = Quantile(v, 1.0) * 1e3;
+    state.counters["max_us"] = Percentile(v, 1.0) * 1e3;
     state.counters["over_1ms"] =
         static_cast<double>(std::count_if(v.begin(), v.end(), [](double ms) { return ms > 1.0; }));
     double load[3] = {0, 0, 0};
@@ -217,8 +214,8 @@ void BM_EndToEnd(benchmark::State& state) {
     for (auto& [id, v] : lat) all.insert(all.end(), v.begin(), v.end());
     for (auto& [id, g] : gaps) gap_total += g;
     state.counters["samples"] = all.size();
-    state.counters["p50_ms"] = Quantile(all, 0.5);
-    state.counters["p99_ms"] = Quantile(all, 0.99);
+    state.counters["p50_ms"] = Percentile(all, 0.5);
+    state.counters["p99_ms"] = Percentile(all, 0.99);
     state.counters["server_dropped"] = dropped;
     state.counters["seq_gaps"] = gap_total;
     state.SetIterationTime(6.0);

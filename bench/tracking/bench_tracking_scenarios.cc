@@ -19,14 +19,16 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <ctime>
 #include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "server/core/image_source.h"
+#include "server/core/sample_stats.h"
 #include "server/markers/marker_detector.h"
 #include "server/tracking/pose_evaluation.h"
+#include "server/tracking/track_sequence.h"
 #include "server/tracking/tracker.h"
 #include "tools/synth/ground_truth_map.h"
 #include "tools/synth/scene.h"
@@ -75,11 +77,31 @@ std::vector<Scenario> Scenarios() {
   };
 }
 
-double ThreadCpuMs() {
-  timespec ts;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
+// Frames [first, first + count) of a scene, rendered as they are read; keeps
+// each frame's ground truth for the evaluation.
+class RenderedFrames : public ImageSource {
+ public:
+  RenderedFrames(synth::SceneRenderer* renderer, int first, int count)
+      : renderer_(renderer), next_(first), end_(std::min(first + count, renderer->num_frames())) {}
+  Status Next(Frame* frame, bool* end) override {
+    *end = next_ >= end_;
+    if (*end) return Status::Ok();
+    synth::RenderedFrame rendered;
+    KERF_RETURN_IF_ERROR(renderer_->Render(next_, &rendered));
+    frame->index = next_++;
+    frame->timestamp = rendered.gt.timestamp;
+    frame->image = rendered.image;
+    ground_truth_.push_back(rendered.gt);
+    return Status::Ok();
+  }
+  std::string Description() const override { return "rendered scene"; }
+  const synth::FrameGroundTruth& ground_truth(size_t i) const { return ground_truth_[i]; }
+
+ private:
+  synth::SceneRenderer* renderer_;
+  int next_, end_;
+  std::vector<synth::FrameGroundTruth> ground_truth_;
+};
 
 std::shared_ptr<const BeamMap> GroundTruthMap(const synth::SceneRenderer& renderer) {
   return std::make_shared<BeamMap>(synth::GroundTruthBeamMap(renderer));
@@ -105,38 +127,35 @@ Status Run(const Scenario& scenario, int first, int count) {
   KERF_RETURN_IF_ERROR(CreateMarkerDetector(detector_options, &detector));
   Tracker tracker(GroundTruthMap(renderer), renderer.camera(), {}, std::move(detector));
   std::vector<EvalPose> est, gt;
-  std::vector<double> cpu_ms;
-  int states[3] = {0, 0, 0};
   double visible = 0;
-  for (int i = first; i < first + count && i < renderer.num_frames(); ++i) {
-    synth::RenderedFrame frame;
-    KERF_RETURN_IF_ERROR(renderer.Render(i, &frame));
-    const double start = ThreadCpuMs();
-    const TrackingResult r = tracker.ProcessImage(frame.image, frame.gt.timestamp);
-    cpu_ms.push_back(ThreadCpuMs() - start);
-    for (const synth::TagGroundTruth& t : frame.gt.tags) {
-      visible += t.corners_in_image && t.visible_fraction > 0.99 ? 1 : 0;
-    }
-    ++states[static_cast<int>(r.state)];
-    gt.push_back({frame.gt.timestamp, frame.gt.T_beam_camera, -1});
-    if (r.has_pose()) est.push_back({r.timestamp, r.T_beam_camera, r.markers_used()});
-  }
+  RenderedFrames frames(&renderer, first, count);
+  TrackSequenceSummary summary;
+  KERF_RETURN_IF_ERROR(TrackSequence(
+      {}, &tracker, &frames,
+      [&](const Frame&, const TrackingResult& r) {
+        const synth::FrameGroundTruth& truth = frames.ground_truth(gt.size());
+        for (const synth::TagGroundTruth& t : truth.tags) {
+          visible += t.corners_in_image && t.visible_fraction > 0.99 ? 1 : 0;
+        }
+        gt.push_back({truth.timestamp, truth.T_beam_camera, -1});
+        if (r.has_pose()) est.push_back({r.timestamp, r.T_beam_camera, r.markers_used()});
+        return Status::Ok();
+      },
+      &summary));
   PoseEvaluationOptions options;
   options.align = false;
   PoseEvaluation eval;
   KERF_RETURN_IF_ERROR(EvaluatePoses(options, est, gt, {}, &eval));
   const OperationEvaluation& e = eval.sequence;
-  std::sort(cpu_ms.begin(), cpu_ms.end());
-  const double median_ms = cpu_ms.empty() ? 0.0 : cpu_ms[cpu_ms.size() / 2];
+  const double median_ms = Percentile(summary.cpu_ms, 0.5);
   std::printf(
       "| %s | %d | %.1f / %.1f | %.3f / %.3f | %.4f / %.4f | %.0f %.0f %.0f %.0f %.0f | %d / %d / "
       "%d | %.2f |\n",
       scenario.name.c_str(), e.gt_frames, visible / std::max(1, e.gt_frames), e.tags.mean,
       e.position_mm.mean, e.position_mm.max, e.rotation_deg.mean, e.rotation_deg.max,
       e.cfv_percent[0], e.cfv_percent[1], e.cfv_percent[2], e.cfv_percent[3], e.cfv_percent[4],
-      states[static_cast<int>(TrackingState::kTracking)],
-      states[static_cast<int>(TrackingState::kRelocalized)],
-      states[static_cast<int>(TrackingState::kLost)], median_ms);
+      static_cast<int>(summary.tracking), static_cast<int>(summary.relocalized),
+      static_cast<int>(summary.lost), median_ms);
   std::fflush(stdout);
   return Status::Ok();
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 namespace kerf {
 namespace {
@@ -164,7 +165,7 @@ bool SolveTheta(const double* k, double theta_d_target, double* theta_out) {
     *theta_out = 0.0;
     return true;
   }
-  double theta = std::min(theta_d_target, M_PI * 0.5);
+  double theta = std::min(theta_d_target, std::numbers::pi * 0.5);
   double d;
   double f = ThetaD(k, theta, &d) - theta_d_target;
   double err = std::abs(f);
@@ -175,7 +176,7 @@ bool SolveTheta(const double* k, double theta_d_target, double* theta_out) {
     bool improved = false;
     for (int halving = 0; halving < 30; ++halving, step *= 0.5) {
       const double tn = theta - step * delta;
-      if (!(tn >= 0.0 && tn < M_PI)) continue;
+      if (!(tn >= 0.0 && tn < std::numbers::pi)) continue;
       double dn;
       const double fn = ThetaD(k, tn, &dn) - theta_d_target;
       if (std::abs(fn) < err) {
@@ -333,7 +334,7 @@ bool Camera::Undistort(const Eigen::Vector2d& pixel, Eigen::Vector2d* normalized
   double theta;
   if (!SolveTheta(params.data() + 4, theta_d, &theta)) return false;
   // Normalised coordinates exist only in front of the lens.
-  if (!(theta < M_PI * 0.5 - 1e-12)) return false;
+  if (!(theta < std::numbers::pi * 0.5 - 1e-12)) return false;
   if (theta_d == 0.0) {
     (*normalized) << 0.0, 0.0;
     return true;

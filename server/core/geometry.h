@@ -10,11 +10,16 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <array>
+#include <numbers>
 #include <vector>
 
 namespace kerf {
 
 using Rigid3d = Eigen::Isometry3d;
+
+// Degrees <-> radians (pi itself is std::numbers::pi).
+inline constexpr double kDegToRad = std::numbers::pi / 180.0;
+inline constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
 // Builds a rigid transform from a translation and a quaternion in x,y,z,w order
 // (normalised here).

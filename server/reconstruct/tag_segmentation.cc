@@ -4,13 +4,13 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <numeric>
 
 namespace kerf {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-double DegToRad(double deg) { return deg * kPi / 180.0; }
+double DegToRad(double deg) { return deg * std::numbers::pi / 180.0; }
 
 // Union-find over tag or segment indices.
 class DisjointSets {
@@ -90,7 +90,8 @@ FacePlane FitFacePlane(const std::vector<TagQuad>& tags, const std::vector<int>&
   plane.rms_distance = RmsDistance(tags, indices, plane);
   for (int i : indices) {
     const double c = std::clamp(tags[i].Normal().dot(plane.normal), -1.0, 1.0);
-    plane.max_tag_angle_deg = std::max(plane.max_tag_angle_deg, std::acos(c) * 180.0 / kPi);
+    plane.max_tag_angle_deg =
+        std::max(plane.max_tag_angle_deg, std::acos(c) * 180.0 / std::numbers::pi);
   }
   return plane;
 }

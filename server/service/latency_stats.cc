@@ -1,7 +1,8 @@
 #include "server/service/latency_stats.h"
 
 #include <algorithm>
-#include <cmath>
+
+#include "server/core/sample_stats.h"
 
 namespace kerf::service {
 
@@ -26,20 +27,10 @@ LatencyStats::Summary LatencyStats::Summarize() const {
   if (s.count == 0) return s;
   const auto [lo, hi] = std::minmax_element(times_.begin(), times_.end());
   if (s.count > 1 && *hi > *lo) s.fps = (s.count - 1) / (*hi - *lo);
-  s.p50_s = Quantile(latencies_, 0.50);
-  s.p99_s = Quantile(latencies_, 0.99);
+  s.p50_s = Percentile(latencies_, 0.50);
+  s.p99_s = Percentile(latencies_, 0.99);
   s.max_s = *std::max_element(latencies_.begin(), latencies_.end());
   return s;
-}
-
-double Quantile(std::vector<double> values, double q) {
-  if (values.empty()) return 0.0;
-  std::sort(values.begin(), values.end());
-  q = std::clamp(q, 0.0, 1.0);
-  // Nearest rank: the smallest value with at least q of the samples at or below it.
-  size_t rank = static_cast<size_t>(std::ceil(q * values.size()));
-  if (rank == 0) rank = 1;
-  return values[rank - 1];
 }
 
 }  // namespace kerf::service

@@ -1,5 +1,6 @@
 // Rolling latency and rate statistics over the last N samples (a fixed ring),
-// for the per-tool status: fps, latency p50/p99.
+// for the per-tool status: fps, latency p50/p99 (percentiles as everywhere in
+// Kerf: server/core/sample_stats.h).
 #pragma once
 
 #include <cstddef>
@@ -33,9 +34,5 @@ class LatencyStats {
   std::vector<double> latencies_;
   size_t next_ = 0;
 };
-
-// The q-quantile (q in [0,1]) of `values` by nearest rank; 0 for no values.
-// Sorts a copy.
-double Quantile(std::vector<double> values, double q);
 
 }  // namespace kerf::service

@@ -1,6 +1,7 @@
 #include "server/service/pose_sources.h"
 
 #include <cmath>
+#include <numbers>
 #include <thread>
 
 #include "idl/wire.h"
@@ -70,7 +71,7 @@ Status OrbitSource::Open() {
 std::string OrbitSource::uri() const { return "orbit:" + std::to_string(radius_m_); }
 
 Rigid3d OrbitSource::PoseAt(double radius_m, double t_seconds) {
-  const double angle = 2.0 * M_PI * t_seconds / 10.0;
+  const double angle = 2.0 * std::numbers::pi * t_seconds / 10.0;
   const Eigen::Vector3d center(radius_m * std::cos(angle), radius_m * std::sin(angle), 0.2);
   // Camera z looks at the origin, x along the motion, y completes the frame.
   const Eigen::Vector3d z = (-center).normalized();

@@ -11,8 +11,6 @@
 namespace kerf {
 namespace {
 
-constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
-
 struct Visible {
   const MarkerObservation* obs;
   Rigid3d T_beam_marker;

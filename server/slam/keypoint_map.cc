@@ -13,8 +13,6 @@
 namespace kerf {
 namespace {
 
-constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
-
 int Hamming(const std::array<uint64_t, 4>& a, const std::array<uint64_t, 4>& b) {
   return __builtin_popcountll(a[0] ^ b[0]) + __builtin_popcountll(a[1] ^ b[1]) +
          __builtin_popcountll(a[2] ^ b[2]) + __builtin_popcountll(a[3] ^ b[3]);

@@ -17,8 +17,6 @@
 namespace kerf {
 namespace {
 
-constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
-
 double AngleBetween(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0));
 }

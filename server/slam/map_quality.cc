@@ -9,9 +9,7 @@
 #include "server/slam/corner_cost.h"
 
 namespace kerf {
-namespace {
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
-}  // namespace
+namespace {}  // namespace
 
 std::string MapQualityReport::Summary() const {
   std::ostringstream s;

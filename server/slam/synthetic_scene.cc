@@ -2,12 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <random>
 
 namespace kerf {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 // Marker frame on a face with outward normal `n`: x along the beam, z = n,
 // y = z x x (so corner 0 is top-left when the beam's x runs to the right).
@@ -103,7 +102,7 @@ std::vector<SyntheticFrame> SimulateSweep(const SyntheticSweepOptions& o, const 
   std::vector<SyntheticFrame> frames;
   const double x0 = o.x_begin;
   const double x1 = o.x_end;
-  const double cos_max = std::cos(o.max_view_angle_deg * kPi / 180.0);
+  const double cos_max = std::cos(o.max_view_angle_deg * std::numbers::pi / 180.0);
   for (int i = 0; i < o.num_frames; ++i) {
     const double s = o.num_frames > 1 ? double(i) / (o.num_frames - 1) : 0.0;
     // Triangle wave along the beam for the passes, a slower arc around it.
@@ -112,14 +111,17 @@ std::vector<SyntheticFrame> SimulateSweep(const SyntheticSweepOptions& o, const 
     const int pass = std::min(int(phase), o.passes - 1);
     const double along = (pass % 2 == 0) ? frac : 1.0 - frac;
     const double x = x0 + (x1 - x0) * (s >= 1.0 ? (o.passes % 2 ? 1.0 : 0.0) : along);
-    const double arc = (o.arc_start_deg + (o.arc_end_deg - o.arc_start_deg) * s) * kPi / 180.0;
+    const double arc =
+        (o.arc_start_deg + (o.arc_end_deg - o.arc_start_deg) * s) * std::numbers::pi / 180.0;
     // Angle 0 is the +z side, 90 deg the -y side.
     const Eigen::Vector3d radial(0.0, -std::sin(arc), std::cos(arc));
     const Eigen::Vector3d eye = Eigen::Vector3d(x, 0, 0) + o.distance * radial;
-    const Eigen::Vector3d target(
-        std::clamp(x, 0.0, o.beam_length) + o.look_jitter * std::sin(7.0 * s * 2 * kPi),
-        o.look_jitter * std::cos(5.0 * s * 2 * kPi), o.look_jitter * std::sin(3.0 * s * 2 * kPi));
-    const double roll = o.roll_deg * kPi / 180.0 * std::sin(4.0 * s * 2 * kPi);
+    const Eigen::Vector3d target(std::clamp(x, 0.0, o.beam_length) +
+                                     o.look_jitter * std::sin(7.0 * s * 2 * std::numbers::pi),
+                                 o.look_jitter * std::cos(5.0 * s * 2 * std::numbers::pi),
+                                 o.look_jitter * std::sin(3.0 * s * 2 * std::numbers::pi));
+    const double roll =
+        o.roll_deg * std::numbers::pi / 180.0 * std::sin(4.0 * s * 2 * std::numbers::pi);
     SyntheticFrame f;
     f.frame_index = i;
     f.timestamp = o.start_time + i / o.fps;

@@ -10,12 +10,11 @@
 #include <sstream>
 
 #include "server/core/atomic_file.h"
+#include "server/core/sample_stats.h"
 #include "server/core/tum_trajectory.h"
 
 namespace kerf {
 namespace {
-
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
 std::string Trim(const std::string& s) {
   const size_t a = s.find_first_not_of(" \t\r\n");
@@ -36,14 +35,6 @@ std::vector<std::string> SplitCsv(const std::string& line) {
 std::string Lower(std::string s) {
   for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   return s;
-}
-
-double Quantile(const std::vector<double>& sorted, double q) {
-  if (sorted.empty()) return 0.0;
-  const double pos = q * (sorted.size() - 1);
-  const size_t lo = static_cast<size_t>(std::floor(pos));
-  const size_t hi = std::min(lo + 1, sorted.size() - 1);
-  return sorted[lo] + (pos - lo) * (sorted[hi] - sorted[lo]);
 }
 
 // Index of the estimate nearest to `t` in `sorted`, or -1 beyond `tolerance`.
@@ -280,9 +271,9 @@ ErrorStats ComputeErrorStats(std::vector<double> v) {
   s.mean = sum / v.size();
   s.std = std::sqrt(std::max(0.0, sum2 / v.size() - s.mean * s.mean));
   s.rmse = std::sqrt(sum2 / v.size());
-  s.median = Quantile(v, 0.5);
-  s.q1 = Quantile(v, 0.25);
-  s.q3 = Quantile(v, 0.75);
+  s.median = SortedPercentile(v, 0.5);
+  s.q1 = SortedPercentile(v, 0.25);
+  s.q3 = SortedPercentile(v, 0.75);
   s.iqr = s.q3 - s.q1;
   s.max = v.back();
   return s;

@@ -4,12 +4,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 #include <utility>
 
 namespace kerf {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 double MillisecondsSince(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
@@ -97,7 +96,7 @@ Tracker::Tracker(std::shared_ptr<const BeamMap> map, Camera camera, TrackerOptio
   max_normalized_radius_ = 1e9;
   if (camera_.params.size() >= 12 ||
       (camera_.model == CameraModelType::kFisheye && camera_.params.size() >= 8)) {
-    for (double phi = 0.0; phi < kPi; phi += kPi / 8) {
+    for (double phi = 0.0; phi < std::numbers::pi; phi += std::numbers::pi / 8) {
       double last = -1.0;
       for (double r = 0.01; r < 20.0; r *= 1.02) {
         const double p[3] = {r * std::cos(phi), r * std::sin(phi), 1.0};
@@ -168,7 +167,7 @@ bool Tracker::PlanRegions(double timestamp, std::vector<cv::Rect>* regions,
   if (!predicted) return false;
   const Rigid3d T_camera_beam = predicted->inverse();
   const Eigen::Vector3d eye = predicted->translation();
-  const double cos_max = std::cos(options_.predicted_max_view_angle_deg * kPi / 180.0);
+  const double cos_max = std::cos(options_.predicted_max_view_angle_deg * std::numbers::pi / 180.0);
   struct Candidate {
     double side;
     int id;
@@ -250,7 +249,7 @@ TrackingResult Tracker::Estimate(const std::vector<MarkerDetection>& detections,
       RotationSigma(pnp.covariance) > options_.max_rotation_sigma_rad) {
     r.message = "pose too uncertain (position sigma " +
                 std::to_string(1000.0 * PositionSigma(pnp.covariance)) + " mm, rotation sigma " +
-                std::to_string(RotationSigma(pnp.covariance) * 180.0 / kPi) + " deg)";
+                std::to_string(RotationSigma(pnp.covariance) * 180.0 / std::numbers::pi) + " deg)";
     return r;
   }
   const bool near_prior = prior && NearPrior(options_, pnp.T_beam_camera, *prior);

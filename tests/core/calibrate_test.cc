@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <numbers>
 #include <opencv2/aruco/charuco.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -203,7 +204,7 @@ TEST(CharucoCalibration, RecoversPinholeIntrinsics) {
   const Eigen::Vector3d centre = (extent[0] + extent[3]) / 2;
   // A flipped texture axis means the printed face looks along -z.
   const Eigen::Matrix3d flip =
-      flipped ? Eigen::Matrix3d(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()))
+      flipped ? Eigen::Matrix3d(Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX()))
               : Eigen::Matrix3d::Identity();
   std::mt19937 rng(7);
   const std::vector<Rigid3d> poses = BoardPoses(truth, extent, centre, 0.42, 0.6, 16, flip, &rng);

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 #include <random>
 
 namespace kerf {
@@ -44,7 +45,7 @@ TEST(Geometry, QuaternionIsNormalisedAndWNonNegative) {
 TEST(Geometry, AngleAxisRoundTripIncludingNearZeroAndNearPi) {
   std::mt19937 rng(1);
   std::normal_distribution<double> n(0.0, 1.0);
-  for (double angle : {0.0, 1e-12, 1e-7, 0.3, 2.0, M_PI - 1e-9, M_PI}) {
+  for (double angle : {0.0, 1e-12, 1e-7, 0.3, 2.0, std::numbers::pi - 1e-9, std::numbers::pi}) {
     for (int i = 0; i < 20; ++i) {
       const Eigen::Vector3d axis = Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized();
       const Eigen::Vector3d w = angle * axis;
@@ -53,7 +54,7 @@ TEST(Geometry, AngleAxisRoundTripIncludingNearZeroAndNearPi) {
       EXPECT_LT((R - R_eigen).norm(), 1e-12);
       const Eigen::Vector3d w_back = AngleAxisFromRotation(R);
       EXPECT_LT((RotationFromAngleAxis(w_back) - R).norm(), 1e-12);
-      EXPECT_LE(w_back.norm(), M_PI + 1e-12);
+      EXPECT_LE(w_back.norm(), std::numbers::pi + 1e-12);
       if (angle < 3.0) {
         EXPECT_LT((w_back - w).norm(), 1e-10) << "angle " << angle;
       }
@@ -63,7 +64,7 @@ TEST(Geometry, AngleAxisRoundTripIncludingNearZeroAndNearPi) {
 
 TEST(Geometry, RotationAngleBetween) {
   std::mt19937 rng(2);
-  for (double angle : {0.0, 1e-9, 0.01, 1.0, 3.0, M_PI}) {
+  for (double angle : {0.0, 1e-9, 0.01, 1.0, 3.0, std::numbers::pi}) {
     const Eigen::Matrix3d R_a = RandomRotation(rng);
     const Eigen::Matrix3d R_b =
         R_a * Eigen::AngleAxisd(angle, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
@@ -90,10 +91,12 @@ TEST(Geometry, InterpolateTakesTheShorterArc) {
   // 350 degrees about x is -10 degrees: the midpoint is at -5 degrees.
   Rigid3d a = Rigid3d::Identity();
   Rigid3d b = Rigid3d::Identity();
-  b.linear() = Eigen::AngleAxisd(350.0 * M_PI / 180.0, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  b.linear() = Eigen::AngleAxisd(350.0 * std::numbers::pi / 180.0, Eigen::Vector3d::UnitX())
+                   .toRotationMatrix();
   const Rigid3d mid = Interpolate(a, b, 0.5);
   const Eigen::Matrix3d expected =
-      Eigen::AngleAxisd(-5.0 * M_PI / 180.0, Eigen::Vector3d::UnitX()).toRotationMatrix();
+      Eigen::AngleAxisd(-5.0 * std::numbers::pi / 180.0, Eigen::Vector3d::UnitX())
+          .toRotationMatrix();
   EXPECT_LT((mid.rotation() - expected).norm(), 1e-12);
 }
 

@@ -14,6 +14,8 @@ TEST(SampleStats, PercentileInterpolatesLikeNumpy) {
   EXPECT_DOUBLE_EQ(Percentile(v, 1.0), 4.0);
   EXPECT_DOUBLE_EQ(Percentile({}, 0.5), 0.0);
   EXPECT_DOUBLE_EQ(Percentile({7.0}, 0.99), 7.0);
+  EXPECT_NEAR(SortedPercentile({1, 2, 3, 4}, 0.9), 3.7, 1e-12);
+  EXPECT_DOUBLE_EQ(SortedPercentile({}, 0.5), 0.0);
 }
 
 TEST(SampleStats, SummaryOfOneToHundred) {
@@ -23,6 +25,7 @@ TEST(SampleStats, SummaryOfOneToHundred) {
   EXPECT_EQ(s.count, 100u);
   EXPECT_DOUBLE_EQ(s.mean, 50.5);
   EXPECT_DOUBLE_EQ(s.median, 50.5);
+  EXPECT_NEAR(s.p90, 90.1, 1e-9);
   EXPECT_NEAR(s.p95, 95.05, 1e-9);
   EXPECT_NEAR(s.p99, 99.01, 1e-9);
   EXPECT_DOUBLE_EQ(s.max, 100.0);

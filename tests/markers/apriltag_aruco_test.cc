@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 
 #include "server/markers/marker_detector.h"
 #include "tests/markers/marker_render.h"
@@ -40,8 +41,9 @@ TEST(AprilTag, UprightAndRotatedTagsInKerfCornerOrderAndPixelConvention) {
     auto detector = Make(family);
     ASSERT_TRUE(detector) << family;
     for (int r = 0; r < 4; ++r) {
-      testing::PlacedMarker m{family, 17 + r, 0.02,
-                              testing::MarkerPoseAt(0.2, 0.02, -0.03, r * M_PI / 2, 0.2, -0.1)};
+      testing::PlacedMarker m{
+          family, 17 + r, 0.02,
+          testing::MarkerPoseAt(0.2, 0.02, -0.03, r * std::numbers::pi / 2, 0.2, -0.1)};
       const double rms = DetectRms(detector.get(), camera, m);
       EXPECT_GE(rms, 0.0) << family << " rotation " << r << " not found";
       EXPECT_LT(rms, 0.35) << family << " rotation " << r;
@@ -64,8 +66,9 @@ TEST(Aruco, DictionariesInKerfCornerOrder) {
     auto detector = Make(family);
     ASSERT_TRUE(detector);
     for (int r = 0; r < 4; ++r) {
-      testing::PlacedMarker m{family, 5 + r, 0.02,
-                              testing::MarkerPoseAt(0.2, -0.05, 0.04, r * M_PI / 2, -0.2, 0.3)};
+      testing::PlacedMarker m{
+          family, 5 + r, 0.02,
+          testing::MarkerPoseAt(0.2, -0.05, 0.04, r * std::numbers::pi / 2, -0.2, 0.3)};
       const double rms = DetectRms(detector.get(), camera, m);
       EXPECT_GE(rms, 0.0) << family << " rotation " << r << " not found";
       EXPECT_LT(rms, 0.35) << family << " rotation " << r;

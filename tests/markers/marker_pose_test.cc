@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <numbers>
+
 #include "server/markers/marker_detector.h"
 #include "tests/markers/marker_render.h"
 
@@ -31,10 +33,11 @@ TEST(MarkerPose, BothIppeSolutionsAndTheBestMatchesGroundTruth) {
     // Corner noise of ~0.05 px on a 20 mm tag: position within 0.5 % of the
     // distance, rotation within 1 degree (tilted 30 degrees: unambiguous).
     EXPECT_LT((T.translation() - m.T_camera_marker.translation()).norm(), 0.005 * distance);
-    EXPECT_LT(RotationAngleBetween(T.linear(), m.T_camera_marker.linear()), 1.0 * M_PI / 180);
+    EXPECT_LT(RotationAngleBetween(T.linear(), m.T_camera_marker.linear()),
+              1.0 * std::numbers::pi / 180);
     // The second solution is the mirrored tilt: distinct rotation.
     EXPECT_GT(RotationAngleBetween(poses.solutions[1].T_camera_marker.linear(), T.linear()),
-              5.0 * M_PI / 180);
+              5.0 * std::numbers::pi / 180);
     ++checked;
   }
   EXPECT_EQ(checked, 4);

@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <sstream>
 
 #include "server/markers/marker_detector.h"
@@ -66,7 +67,7 @@ TEST(StagAlias, KerfReadsEachTrueTagAsItselfInEveryRotation) {
     for (int id : {p.true_id, p.tslam_id}) {
       for (int r = 0; r < 4; ++r) {
         for (double distance : {0.2}) {
-          const double roll = r * M_PI / 2 + 0.05;
+          const double roll = r * std::numbers::pi / 2 + 0.05;
           testing::PlacedMarker m{"stag-hd11", id, 0.02,
                                   testing::MarkerPoseAt(distance, 0.05, 0.02, roll, 0.35, -0.2)};
           const auto dets = detector->Detect(testing::RenderMarkers(camera, {m}, 120, 3));

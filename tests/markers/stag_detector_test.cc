@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 #include <random>
 
 #include <opencv2/imgproc.hpp>
@@ -85,7 +86,8 @@ TEST(StagDetector, RotationsAndSlantsOnSharpViews) {
   for (int trial = 0; trial < 24; ++trial) {
     PlacedMarker m{"stag-hd11", id(rng), 0.02,
                    testing::MarkerPoseAt(dist(rng), off(rng), off(rng),
-                                         trial * M_PI / 2 + 0.1 * tilt(rng), tilt(rng), tilt(rng))};
+                                         trial * std::numbers::pi / 2 + 0.1 * tilt(rng), tilt(rng),
+                                         tilt(rng))};
     const cv::Mat image = testing::RenderMarkers(camera, {m});
     const auto dets = detector->Detect(image);
     for (const auto& d : dets) EXPECT_EQ(d.id, m.id) << "wrong id";

@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <set>
 
 #include "tests/reconstruct/synthetic_beams.h"
@@ -50,7 +51,7 @@ TEST(TagSegmentation, OneFacePerPlaneOfEachSyntheticBeam) {
         Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
         for (int t : p.tags) centroid += tags[t].Centre();
         centroid /= static_cast<double>(p.tags.size());
-        const double max_angle = (p.tags.size() >= 3 ? 0.5 : 2.5) * 3.14159265358979 / 180;
+        const double max_angle = (p.tags.size() >= 3 ? 0.5 : 2.5) * std::numbers::pi / 180;
         bool found = false;
         for (const auto& sp : beam.planes) {
           const Eigen::Vector3d n = sp.normal.normalized();

@@ -4,9 +4,11 @@
 
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 
 #include "server/slam/map_evaluation.h"
 #include "server/slam/synthetic_scene.h"
+#include "tests/support/pose_error.h"
 
 namespace kerf {
 namespace {
@@ -110,7 +112,7 @@ TEST(MapBuilder, RejectsAMarkerThatMovesAgainstTheBeam) {
     Rigid3d T_camera_marker = Rigid3d::Identity();
     T_camera_marker.translation() =
         Eigen::Vector3d(0.08, -0.05, 0.25 + 0.01 * std::sin(0.1 * f.frame_index));
-    T_camera_marker.linear() = (Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()) *
+    T_camera_marker.linear() = (Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX()) *
                                 Eigen::AngleAxisd(0.6, Eigen::Vector3d::UnitY()))
                                    .toRotationMatrix();
     const Rigid3d T_beam_marker = f.T_beam_camera * T_camera_marker;
@@ -207,7 +209,7 @@ TEST(MapBuilder, DropsAndReportsAMarkerTiltedAgainstItsNeighbours) {
   MapMarker& tilted = truth[5];
   tilted.T_beam_marker.linear() =
       tilted.T_beam_marker.linear() *
-      Eigen::AngleAxisd(25 * M_PI / 180, Eigen::Vector3d::UnitX()).toRotationMatrix();
+      Eigen::AngleAxisd(25 * std::numbers::pi / 180, Eigen::Vector3d::UnitX()).toRotationMatrix();
   tilted.corners = MarkerCorners(tilted.T_beam_marker, 0.020);
   SyntheticSweepOptions sweep;
   sweep.num_frames = 120;
@@ -287,8 +289,7 @@ TEST(MapBuilder, InitializesFromTwoViewsOfFarFrontalMarkers) {
   }
   ASSERT_NE(first, nullptr);
   const Rigid3d T_truth = first->T_beam_marker.inverse() * frames[started].T_beam_camera;
-  const double angle_deg =
-      Eigen::AngleAxisd(T_truth.linear().transpose() * T_start.linear()).angle() * 180 / M_PI;
+  const double angle_deg = testing::RotationErrorDeg(T_truth, T_start);
   CornerErrorStats e;
   ASSERT_TRUE(MarkerCornerError(map.markers, truth, &e).ok());
   std::printf(

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <numbers>
 #include <random>
 
 #include "mapstore/map_file.h"
@@ -23,7 +24,7 @@ Camera TestCamera() {
 // Camera 0.3 m above the strip (z = 0), looking down at x.
 Rigid3d CameraAbove(double x) {
   Rigid3d T = Rigid3d::Identity();
-  T.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  T.linear() = Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX()).toRotationMatrix();
   T.translation() = Eigen::Vector3d(x, 0.0, 0.3);
   return T;
 }
@@ -103,7 +104,7 @@ BeamMap Perturbed(const Scene& s) {
     kf.T_beam_camera.translation() += Eigen::Vector3d(0.004, -0.003, 0.002);
     kf.T_beam_camera.linear() =
         kf.T_beam_camera.linear() *
-        Eigen::AngleAxisd(0.3 * M_PI / 180, Eigen::Vector3d(1, 2, 3).normalized())
+        Eigen::AngleAxisd(0.3 * std::numbers::pi / 180, Eigen::Vector3d(1, 2, 3).normalized())
             .toRotationMatrix();
   }
   for (size_t p = 0; p < map.keypoints.size(); ++p) {

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <numbers>
+
 #include "server/slam/synthetic_scene.h"
 
 namespace kerf {
@@ -28,7 +30,7 @@ TEST(MapQuality, FlagsAMarkerWithTheMirroredTilt) {
   MapMarker& m = map.markers[5];
   m.T_beam_marker.linear() =
       m.T_beam_marker.linear() *
-      Eigen::AngleAxisd(25 * M_PI / 180, Eigen::Vector3d::UnitX()).toRotationMatrix();
+      Eigen::AngleAxisd(25 * std::numbers::pi / 180, Eigen::Vector3d::UnitX()).toRotationMatrix();
   m.corners = MarkerCorners(m.T_beam_marker, map.tag_size);
   const MapQualityReport r = AssessMapQuality(MapQualityOptions(), map);
   ASSERT_EQ(r.flagged_ids, std::vector<int>{m.id}) << r.Summary();

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <numbers>
+
 #include "server/slam/synthetic_scene.h"
 
 namespace kerf {
@@ -14,9 +16,9 @@ Camera TestCamera() {
 Rigid3d MarkerInFront(double tilt_deg, double distance) {
   Rigid3d T = Rigid3d::Identity();
   // Face the camera (marker z towards -camera z), tilted about the marker x.
-  T.linear() =
-      Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix() *
-      Eigen::AngleAxisd(tilt_deg * M_PI / 180, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  T.linear() = Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX()).toRotationMatrix() *
+               Eigen::AngleAxisd(tilt_deg * std::numbers::pi / 180, Eigen::Vector3d::UnitX())
+                   .toRotationMatrix();
   T.translation() = Eigen::Vector3d(0.02, -0.01, distance);
   return T;
 }
@@ -52,7 +54,7 @@ TEST(MarkerPoseAmbiguity, FrontalSmallMarkerIsAmbiguous) {
   EXPECT_LT(h.AmbiguityRatio(0.3), 2.0);
   // The two solutions differ by roughly twice the tilt.
   EXPECT_GT(RotationAngleBetween(h.T_camera_marker[0].linear(), h.T_camera_marker[1].linear()),
-            8 * M_PI / 180);
+            8 * std::numbers::pi / 180);
 }
 
 TEST(MarkerPoseAmbiguity, RejectsDegenerateCorners) {

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <map>
+#include <numbers>
 #include <set>
 
 #include "server/markers/marker_detector.h"
@@ -132,7 +133,7 @@ TEST(JointFaceTags, RenderedJointTagsAreDetectedAtTheirGroundTruthCorners) {
     const Eigen::Vector3d to_camera =
         (frame.gt.T_beam_camera.translation() - tag.T_beam_marker.translation()).normalized();
     const double angle_deg =
-        std::acos(to_camera.dot(tag.T_beam_marker.rotation().col(2))) * 180 / M_PI;
+        std::acos(to_camera.dot(tag.T_beam_marker.rotation().col(2))) * 180 / std::numbers::pi;
     if (side < 15 || angle_deg > 60) continue;
     auto it = found.find(t.id);
     EXPECT_NE(it, found.end()) << "joint-face tag " << t.id << " (" << side << " px, " << angle_deg

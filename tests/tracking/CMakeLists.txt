@@ -19,3 +19,6 @@ kerf_test(tracking_rendered_test SOURCES rendered_tracking_test.cc
 kerf_test(tracking_cli_test SOURCES cli_test.cc LIBS kerf_cli LABEL unit TIMEOUT 60)
 kerf_test(tracking_pose_covariance_test SOURCES pose_covariance_test.cc
           LIBS kerf_tracking_test_support kerf_tracking LABEL unit TIMEOUT 60)
+# TrackSequence and `kerf track` as a function (RunTrackImpl) on a rendered clip.
+kerf_test(tracking_track_sequence_test SOURCES track_sequence_test.cc
+          LIBS kerf_cli kerf_tracking kerf_synth LABEL integration TIMEOUT 180)

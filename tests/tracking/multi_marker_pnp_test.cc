@@ -4,8 +4,10 @@
 
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <random>
 
+#include "tests/support/pose_error.h"
 #include "tests/tracking/tool_sequence.h"
 
 namespace kerf {
@@ -17,14 +19,8 @@ using testing::SyntheticBeamMap;
 using testing::ToolFrame;
 using testing::ToolSequenceOptions;
 
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
-
-double PositionErrorMm(const Rigid3d& a, const Rigid3d& b) {
-  return 1000.0 * (a.translation() - b.translation()).norm();
-}
-double RotationErrorDeg(const Rigid3d& a, const Rigid3d& b) {
-  return kRadToDeg * Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle();
-}
+using testing::PositionErrorMm;
+using testing::RotationErrorDeg;
 
 std::vector<ToolFrame> Frames(int n, double noise, uint32_t seed = 3) {
   ToolSequenceOptions o;
@@ -176,8 +172,8 @@ TEST(MultiMarkerPnp, SingleMarkerAmbiguity) {
     Rigid3d T = Rigid3d::Identity();
     const double tilt = tilt_deg / kRadToDeg;
     // Camera z toward the marker (-z of the marker), rotated about x.
-    T.linear() = Eigen::AngleAxisd(3.14159265358979323846 + tilt, Eigen::Vector3d::UnitX())
-                     .toRotationMatrix();
+    T.linear() =
+        Eigen::AngleAxisd(std::numbers::pi + tilt, Eigen::Vector3d::UnitX()).toRotationMatrix();
     T.translation() = -distance * T.linear().col(2);
     return T;
   };

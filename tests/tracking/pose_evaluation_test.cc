@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <opencv2/imgcodecs.hpp>
 #include <random>
 
@@ -13,8 +14,6 @@
 namespace kerf {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
 // A tool-like ground truth: 300 frames at 30 fps moving along x and turning.
 std::vector<EvalPose> GroundTruth(int n = 300) {
   std::vector<EvalPose> gt;
@@ -22,10 +21,12 @@ std::vector<EvalPose> GroundTruth(int n = 300) {
     EvalPose p;
     p.timestamp = 100.0 + i / 30.0;
     const double s = i / double(n);
-    p.T.linear() = (Eigen::AngleAxisd(0.3 * std::sin(2 * kPi * s), Eigen::Vector3d::UnitZ()) *
-                    Eigen::AngleAxisd(0.2 * s, Eigen::Vector3d::UnitX()))
-                       .toRotationMatrix();
-    p.T.translation() = Eigen::Vector3d(0.6 * s, 0.05 * std::sin(4 * kPi * s), 0.15 + 0.02 * s);
+    p.T.linear() =
+        (Eigen::AngleAxisd(0.3 * std::sin(2 * std::numbers::pi * s), Eigen::Vector3d::UnitZ()) *
+         Eigen::AngleAxisd(0.2 * s, Eigen::Vector3d::UnitX()))
+            .toRotationMatrix();
+    p.T.translation() =
+        Eigen::Vector3d(0.6 * s, 0.05 * std::sin(4 * std::numbers::pi * s), 0.15 + 0.02 * s);
     gt.push_back(p);
   }
   return gt;

@@ -7,14 +7,13 @@
 
 #include "server/markers/marker_detector.h"
 #include "server/tracking/tracker.h"
+#include "tests/support/pose_error.h"
 #include "tools/synth/ground_truth_map.h"
 #include "tools/synth/scene.h"
 #include "tools/synth/scene_renderer.h"
 
 namespace kerf {
 namespace {
-
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
 // The scene's tags as a map in the beam frame (the tracker alone is measured,
 // without mapping error).
@@ -53,10 +52,10 @@ ClipResult TrackClip(synth::Scene scene, int first, int count, bool detector_len
 }
 
 double PositionErrorMm(const TrackingResult& r, const synth::FrameGroundTruth& gt) {
-  return 1000.0 * (r.T_beam_camera.translation() - gt.T_beam_camera.translation()).norm();
+  return testing::PositionErrorMm(r.T_beam_camera, gt.T_beam_camera);
 }
 double RotationErrorDeg(const TrackingResult& r, const synth::FrameGroundTruth& gt) {
-  return kRadToDeg * RotationAngleBetween(r.T_beam_camera.linear(), gt.T_beam_camera.linear());
+  return testing::RotationErrorDeg(r.T_beam_camera, gt.T_beam_camera);
 }
 
 // Drill, fisheye lens, chips and vibration; half of the tags are torn off

@@ -1,14 +1,13 @@
 #include "tests/tracking/tool_sequence.h"
 
 #include <cmath>
+#include <numbers>
 #include <random>
 
 #include "server/slam/synthetic_scene.h"
 
 namespace kerf::testing {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 Rigid3d LookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target,
                const Eigen::Vector3d& x_hint) {
@@ -70,26 +69,27 @@ std::vector<ToolFrame> SimulateToolSequence(const ToolSequenceOptions& o, const 
   std::mt19937 rng(o.seed);
   std::normal_distribution<double> noise(0.0, 1.0);
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
-  const double cos_max = std::cos(o.max_view_angle_deg * kPi / 180.0);
+  const double cos_max = std::cos(o.max_view_angle_deg * std::numbers::pi / 180.0);
   const double top = o.beam_height / 2;
   std::vector<ToolFrame> frames;
   for (int i = 0; i < o.num_frames; ++i) {
     const double t = i / o.fps;
     const double s = o.num_frames > 1 ? double(i) / (o.num_frames - 1) : 0.0;
     // Smooth start and stop along the beam (the tool is guided by hand).
-    const double ease = 0.5 - 0.5 * std::cos(kPi * s);
+    const double ease = 0.5 - 0.5 * std::cos(std::numbers::pi * s);
     const double x = o.x_start + (o.x_end - o.x_start) * ease;
     const Eigen::Vector3d eye(x - o.look_ahead, -o.standoff_y, top + o.standoff_z);
     const Eigen::Vector3d target(x, 0.0, top);
     Rigid3d T_world_camera = LookAt(eye, target, Eigen::Vector3d::UnitX());
     // Slow wobble of the hand, fast vibration of the tool.
-    const double w = o.wobble_deg * kPi / 180.0;
+    const double w = o.wobble_deg * std::numbers::pi / 180.0;
     const Eigen::Matrix3d wobble =
-        (Eigen::AngleAxisd(w * std::sin(2 * kPi * 0.7 * t), Eigen::Vector3d::UnitX()) *
-         Eigen::AngleAxisd(w * std::sin(2 * kPi * 0.45 * t + 1.0), Eigen::Vector3d::UnitY()))
+        (Eigen::AngleAxisd(w * std::sin(2 * std::numbers::pi * 0.7 * t), Eigen::Vector3d::UnitX()) *
+         Eigen::AngleAxisd(w * std::sin(2 * std::numbers::pi * 0.45 * t + 1.0),
+                           Eigen::Vector3d::UnitY()))
             .toRotationMatrix();
     T_world_camera.linear() = T_world_camera.linear() * wobble;
-    const double v = o.vibration_m * std::sin(2 * kPi * o.vibration_hz * t);
+    const double v = o.vibration_m * std::sin(2 * std::numbers::pi * o.vibration_hz * t);
     T_world_camera.translation() += Eigen::Vector3d(0.6 * v, 0.3 * v, v);
 
     const Rigid3d T_world_beam =

@@ -16,8 +16,6 @@ using testing::SyntheticBeamMap;
 using testing::ToolFrame;
 using testing::ToolSequenceOptions;
 
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
-
 struct RunStats {
   int frames = 0, with_pose = 0, relocalized = 0;
   double pos_sum_mm = 0, rot_sum_deg = 0, pos_max_mm = 0, rot_max_deg = 0;

@@ -24,6 +24,7 @@
 #include "server/core/image_source.h"
 #include "server/core/sample_stats.h"
 #include "server/markers/marker_detector.h"
+#include "server/tracking/track_sequence.h"
 #include "server/tracking/tracker.h"
 #include "tools/kerf/commands.h"
 
@@ -265,38 +266,47 @@ int RunBenchTrack(int argc, char** argv) {
   TrackerOptions options;
   if (no_roi) options.full_search_interval = 1;
   Tracker tracker(map, camera, options, std::move(detector));
-  Timings total;
-  std::vector<double> detect_ms, pose_ms;
-  size_t tracked = 0;
-  for (size_t i = 0; i < frames.size(); ++i) {
-    // Timestamps at the camera rate: the motion model sees real frame gaps.
-    const double t = static_cast<double>(i) / fps;
-    Stopwatch w;
-    const TrackingResult r = tracker.ProcessImage(frames[i].image, t);
-    total.Add(w);
-    detect_ms.push_back(r.detect_ms);
-    pose_ms.push_back(r.pose_ms);
-    if (r.has_pose()) ++tracked;
-    std::fprintf(stderr, "\r  frame %zu/%zu", i + 1, frames.size());
-  }
+  // Timestamps at the camera rate: the motion model sees real frame gaps.
+  TrackSequenceOptions sequence;
+  for (size_t i = 0; i < frames.size(); ++i) sequence.timestamps.push_back(i / fps);
+  sequence.input_name = io.input;
+  sequence.calibration_name = calib_path;
+  const size_t n = frames.size();
+  const std::unique_ptr<ImageSource> memory = MakeMemoryImageSource(
+      std::make_shared<const std::vector<Frame>>(std::move(frames)), io.input);
+  TrackSequenceSummary summary;
+  const Status tracked = TrackSequence(
+      sequence, &tracker, memory.get(),
+      [n](const Frame& frame, const TrackingResult&) {
+        std::fprintf(stderr, "\r  frame %lld/%zu", static_cast<long long>(frame.index + 1), n);
+        return Status::Ok();
+      },
+      &summary);
   std::fprintf(stderr, "\r%40s\r", "");
+  if (!tracked.ok()) return fail(tracked);
+  Timings total;
+  total.cpu_ms = summary.cpu_ms;
+  total.wall_ms = summary.wall_ms;
+  const std::vector<double>& detect_ms = summary.detect_ms;
+  const std::vector<double>& pose_ms = summary.pose_ms;
+  const size_t tracked_frames = static_cast<size_t>(summary.tracked());
   const SampleSummary cpu = Summarize(total.cpu_ms);
   // A camera at `fps` needs fps * mean CPU ms per second of one core.
   const double cameras_per_core = cpu.mean > 0 ? 1000.0 / (fps * cpu.mean) : 0.0;
-  std::printf("\n%zu frames of %dx%d from %s, map %s (%zu markers), %s\n\n", frames.size(),
-              camera.width, camera.height, io.input.c_str(), map_path.c_str(), map->markers.size(),
+  std::printf("\n%zu frames of %dx%d from %s, map %s (%zu markers), %s\n\n", n, camera.width,
+              camera.height, io.input.c_str(), map_path.c_str(), map->markers.size(),
               no_roi ? "full-frame detection" : "ROI tracking");
   PrintHeader("track%");
-  PrintRow("detection + pose", total, 100.0 * tracked / frames.size());
+  PrintRow("detection + pose", total, 100.0 * tracked_frames / n);
   std::printf(
       "\ndetection p50 %.2f ms, pose p50 %.2f ms (wall); one core sustains ~%.1f cameras "
       "at %.0f fps (from the mean CPU time; a live run also pays capture and DDS)\n",
       Percentile(detect_ms, 0.5), Percentile(pose_ms, 0.5), cameras_per_core, fps);
   const nlohmann::json out = {{"input", io.input},
                               {"map", map_path},
-                              {"frames", frames.size()},
+                              {"frames", n},
                               {"roi", !no_roi},
-                              {"tracked_fraction", double(tracked) / frames.size()},
+                              {"tracked_fraction", double(tracked_frames) / n},
                               {"per_frame", TimingsJson(total)},
                               {"detect_wall_ms", SummaryJson(detect_ms)},
                               {"pose_wall_ms", SummaryJson(pose_ms)},

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <numbers>
 
 #include "server/markers/marker_texture.h"
 #include "server/markers/stag_codebook.h"
@@ -41,7 +42,7 @@ void DrawStag(cairo_t* cr, uint64_t code) {
   cairo_rectangle(cr, 0, 0, 1, 1);
   cairo_fill(cr);
   cairo_set_source_rgb(cr, 1, 1, 1);
-  cairo_arc(cr, 0.5, 0.5, kStagDiscRadius, 0, 2 * M_PI);
+  cairo_arc(cr, 0.5, 0.5, kStagDiscRadius, 0, 2 * std::numbers::pi);
   cairo_fill(cr);
   cairo_set_source_rgb(cr, 0, 0, 0);
   std::vector<std::array<double, 2>> dots;
@@ -50,7 +51,7 @@ void DrawStag(cairo_t* cr, uint64_t code) {
     const auto c = StagDotCentre(bit);
     dots.push_back(c);
     cairo_new_sub_path(cr);
-    cairo_arc(cr, c[0], c[1], kStagDotDiameter / 2, 0, 2 * M_PI);
+    cairo_arc(cr, c[0], c[1], kStagDotDiameter / 2, 0, 2 * std::numbers::pi);
   }
   // Fillers join neighbouring black dots (as the printed STag stripes do).
   for (size_t i = 0; i < dots.size(); ++i) {
@@ -58,7 +59,7 @@ void DrawStag(cairo_t* cr, uint64_t code) {
       if (std::hypot(dots[i][0] - dots[j][0], dots[i][1] - dots[j][1]) < kStagFillerMaxDistance) {
         cairo_new_sub_path(cr);
         cairo_arc(cr, 0.5 * (dots[i][0] + dots[j][0]), 0.5 * (dots[i][1] + dots[j][1]),
-                  kStagFillerDiameter / 2, 0, 2 * M_PI);
+                  kStagFillerDiameter / 2, 0, 2 * std::numbers::pi);
       }
     }
   }

@@ -1,13 +1,14 @@
 #include "tools/synth/joint_cuts.h"
 
 #include <cmath>
+#include <numbers>
 
 #include "tools/synth/tag_layout.h"
 
 namespace kerf::synth {
 
 namespace {
-constexpr double kDeg = M_PI / 180.0;
+constexpr double kDeg = std::numbers::pi / 180.0;
 }  // namespace
 
 Status JointToCut(const JointSpec& j, const Eigen::Vector3d& beam_size, CutBox* cut) {

@@ -1,6 +1,7 @@
 #include "tools/synth/procedural.h"
 
 #include <cmath>
+#include <numbers>
 #include <opencv2/imgproc.hpp>
 #include <random>
 
@@ -32,8 +33,8 @@ double FastAtan2(double y, double x) {
   const double a = std::min(ax, ay) / mx;
   const double s = a * a;
   double r = ((-0.0464964749 * s + 0.15931422) * s - 0.327622764) * s * a + a;
-  if (ay > ax) r = M_PI / 2 - r;
-  if (x < 0) r = M_PI - r;
+  if (ay > ax) r = std::numbers::pi / 2 - r;
+  if (x < 0) r = std::numbers::pi - r;
   return y < 0 ? -r : r;
 }
 
@@ -72,7 +73,7 @@ WoodTexture::WoodTexture(const Eigen::Vector3d& beam_size, uint64_t seed) : leng
   std::mt19937_64 rng(seed * 31 + 5);
   std::uniform_real_distribution<double> u(0, 1);
   // The pith: usually outside a sawn beam's section, or near a corner.
-  const double angle = 2 * M_PI * u(rng);
+  const double angle = 2 * std::numbers::pi * u(rng);
   const double radius = (0.4 + 0.8 * u(rng)) * beam_size.y();
   pith_y_ = radius * std::cos(angle);
   pith_z_ = radius * std::sin(angle);
@@ -88,7 +89,7 @@ WoodTexture::WoodTexture(const Eigen::Vector3d& beam_size, uint64_t seed) : leng
   const int n = static_cast<int>(std::ceil(length_ * 1000)) + 2;
   wander_y_.resize(n);
   wander_z_.resize(n);
-  const double p1 = 2 * M_PI * u(rng), p2 = 2 * M_PI * u(rng);
+  const double p1 = 2 * std::numbers::pi * u(rng), p2 = 2 * std::numbers::pi * u(rng);
   for (int i = 0; i < n; ++i) {
     const double x = i * 0.001;
     wander_y_[i] =
@@ -178,7 +179,7 @@ float WoodTexture::Albedo(const Eigen::Vector3d& p) const {
     const double kr = kn.radius * (0.3 + 0.7 * along / pith_distance_);  // a cone from the pith
     if (d < kr) {
       const double q = d / kr;
-      const double rings = 0.5 + 0.5 * std::cos(2 * M_PI * d / 0.0012);
+      const double rings = 0.5 + 0.5 * std::cos(2 * std::numbers::pi * d / 0.0012);
       const double rim = std::exp(-std::pow((q - 0.93) / 0.05, 2));  // the dark bark line
       knot_factor = std::min(knot_factor, (1.0 - kn.darkness) * (0.85 + 0.15 * rings) *
                                               (1.0 - 0.5 * rim) * (0.8 + 0.2 * q));
@@ -189,7 +190,7 @@ float WoodTexture::Albedo(const Eigen::Vector3d& p) const {
   }
 
   // Streak lookup: long along x, indexed across by the angle around the pith.
-  const double ang = FastAtan2(dz, dy) / (2 * M_PI) + 0.5;
+  const double ang = FastAtan2(dz, dy) / (2 * std::numbers::pi) + 0.5;
   const double along = (p.x() + length_ / 2) / 2.0;  // the streak texture spans 2 m along x
   const int sc = static_cast<int>((along - std::floor(along)) * 511.999);
   const int sr = static_cast<int>(ang * 255.999);
@@ -231,7 +232,7 @@ float WoodTexture::Albedo(const Eigen::Vector3d& p) const {
   // Saw marks: faint bands across the grain, slightly slanted, fading in
   // and out with the stains.
   const double saw_phase = (p.x() + 0.08 * (p.y() + p.z())) / saw_period_ + saw_phase_;
-  const double saw = 0.05 * (stain - 0.2) * std::sin(2 * M_PI * saw_phase);
+  const double saw = 0.05 * (stain - 0.2) * std::sin(2 * std::numbers::pi * saw_phase);
 
   return static_cast<float>(base_ * ring * (0.85 + 0.3 * streak) * (0.9 + 0.2 * stain) *
                             knot_factor * fleck * (1.0 + saw));

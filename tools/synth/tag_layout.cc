@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <map>
+#include <numbers>
 
 #include "server/markers/marker_texture.h"
 #include "tools/synth/beam_solid.h"
@@ -227,7 +228,7 @@ Status LayoutTags(const Scene& scene, std::vector<PlacedTag>* tags) {
         for (int j = 0; j < across_count; ++j) {
           const double across = (j - (across_count - 1) / 2.0) * pitch;
           // The ring's sticker runs across the face: marker x along b.
-          add(face, along, across, M_PI / 2, pitch, tile);
+          add(face, along, across, std::numbers::pi / 2, pitch, tile);
         }
       }
     }

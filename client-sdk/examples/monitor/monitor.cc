@@ -9,6 +9,11 @@
 // --view FILE writes the virtual camera (intrinsics, T_beam_view) and, per
 // written frame, the tool poses drawn, as JSON: enough to re-project the
 // picture independently (the monitor's test does).
+//
+// Stages: ParseMonitorOptions -> RunMonitor: connect and wait for the beam's
+// mesh (WaitForBeamMesh), fit the view, then per frame update the mesh if a
+// new version arrived (ShownBeam), collect the tools (ToolMarks), draw and
+// write (FrameWriters); at the end the last frame and the view JSON.
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
@@ -22,7 +27,7 @@
 #include <thread>
 
 #include "client-sdk/client.h"
-#include "client-sdk/examples/monitor/monitor_view.h"
+#include "monitor_view.h"
 
 #ifdef KERF_MONITOR_HIGHGUI
 #include <opencv2/highgui.hpp>
@@ -31,6 +36,55 @@
 namespace {
 
 using namespace kerf;
+
+struct MonitorOptions {
+  int domain = -1;  // DDS domain (-1: CYCLONEDDS_URI's)
+  int width = 960, height = 540;
+  double duration = 10.0, fps = 15.0, wait = 15.0;  // seconds, frames/s, seconds
+  std::string tool;                                 // only this tool ("" = every tool heard)
+  std::string beam;  // the beam to show ("" = the one the tools track)
+  std::string png_dir, video, last, view_path;
+  bool show = false;
+};
+
+// Parses argv; returns -1 to go on, else the exit code (--help, bad input).
+int ParseMonitorOptions(int argc, char** argv, MonitorOptions* o) {
+  CLI::App app{"kerf-monitor: beam contours and tool cameras in a 3D view, from kerfd over DDS"};
+  app.add_option("--domain", o->domain, "DDS domain (default: CYCLONEDDS_URI's)");
+  app.add_option("--tool", o->tool, "only this tool (default: every tool heard)");
+  app.add_option("--beam", o->beam, "the beam to show (default: the one the tools track)");
+  app.add_option("--duration", o->duration, "seconds to run")->check(CLI::PositiveNumber);
+  app.add_option("--fps", o->fps, "frames drawn per second")->check(CLI::PositiveNumber);
+  app.add_option("--wait", o->wait, "seconds to wait for the server and a mesh");
+  app.add_option("--width", o->width, "picture width, pixels")->check(CLI::Range(64, 4096));
+  app.add_option("--height", o->height, "picture height, pixels")->check(CLI::Range(64, 4096));
+  app.add_option("--png", o->png_dir, "write every frame as DIR/frame_NNNNN.png");
+  app.add_option("--video", o->video, "write the frames as a video (.mp4, .avi)");
+  app.add_option("--last", o->last, "write the last frame as this PNG");
+  app.add_option("--view", o->view_path, "write the virtual camera and the drawn poses (JSON)");
+  app.add_flag("--show", o->show, "also show a window (needs DISPLAY)");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  if (o->png_dir.empty() && o->video.empty() && o->last.empty() && !o->show) {
+    std::fprintf(stderr, "kerf-monitor: nothing to write: give --png, --video, --last or --show\n");
+    return 2;
+  }
+  if (o->show && !std::getenv("DISPLAY")) {
+    std::fprintf(stderr, "kerf-monitor: --show: no DISPLAY, writing files only\n");
+    o->show = false;
+  }
+#ifndef KERF_MONITOR_HIGHGUI
+  if (o->show) {
+    std::fprintf(stderr,
+                 "kerf-monitor: --show: built without OpenCV highgui, writing files only\n");
+    o->show = false;
+  }
+#endif
+  return -1;
+}
 
 TriangleMesh ToMesh(const client::BeamMesh& m) {
   TriangleMesh mesh;
@@ -56,112 +110,173 @@ nlohmann::json PoseJson(const Rigid3d& T) {
   return {{"position", {t.x(), t.y(), t.z()}}, {"orientation", {q[0], q[1], q[2], q[3]}}};
 }
 
-int Run(int argc, char** argv) {
-  CLI::App app{"kerf-monitor: beam contours and tool cameras in a 3D view, from kerfd over DDS"};
-  int domain = -1, width = 960, height = 540;
-  double duration = 10.0, fps = 15.0, wait = 15.0;
-  std::string tool, beam, png_dir, video, last, view_path;
-  bool show = false;
-  app.add_option("--domain", domain, "DDS domain (default: CYCLONEDDS_URI's)");
-  app.add_option("--tool", tool, "only this tool (default: every tool heard)");
-  app.add_option("--beam", beam, "the beam to show (default: the one the tools track)");
-  app.add_option("--duration", duration, "seconds to run")->check(CLI::PositiveNumber);
-  app.add_option("--fps", fps, "frames drawn per second")->check(CLI::PositiveNumber);
-  app.add_option("--wait", wait, "seconds to wait for the server and a mesh");
-  app.add_option("--width", width, "picture width, pixels")->check(CLI::Range(64, 4096));
-  app.add_option("--height", height, "picture height, pixels")->check(CLI::Range(64, 4096));
-  app.add_option("--png", png_dir, "write every frame as DIR/frame_NNNNN.png");
-  app.add_option("--video", video, "write the frames as a video (.mp4, .avi)");
-  app.add_option("--last", last, "write the last frame as this PNG");
-  app.add_option("--view", view_path, "write the virtual camera and the drawn poses (JSON)");
-  app.add_flag("--show", show, "also show a window (needs DISPLAY)");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
-  if (png_dir.empty() && video.empty() && last.empty() && !show) {
-    std::fprintf(stderr, "kerf-monitor: nothing to write: give --png, --video, --last or --show\n");
-    return 2;
-  }
-  if (show && !std::getenv("DISPLAY")) {
-    std::fprintf(stderr, "kerf-monitor: --show: no DISPLAY, writing files only\n");
-    show = false;
-  }
-#ifndef KERF_MONITOR_HIGHGUI
-  if (show) {
-    std::fprintf(stderr,
-                 "kerf-monitor: --show: built without OpenCV highgui, writing files only\n");
-    show = false;
-  }
-#endif
-  if (!png_dir.empty()) std::filesystem::create_directories(png_dir);
+bool Wanted(const MonitorOptions& o, const client::ToolPose& p) {
+  return o.tool.empty() || p.tool_id == o.tool;
+}
 
+// The beam (given, or the one the first tracking tool refers to) and its
+// mesh, which arrives on kerf/beam_mesh (TRANSIENT_LOCAL: already there for
+// a late joiner). Fails after `o.wait` seconds.
+bool WaitForBeamMesh(const Client& client, const MonitorOptions& o, std::string* beam,
+                     std::optional<client::BeamMesh>* mesh) {
+  const auto t_wait = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.wait);
+  while (std::chrono::steady_clock::now() < t_wait) {
+    if (beam->empty()) {
+      for (const std::string& id : client.Tools()) {
+        auto p = client.Latest(id);
+        if (p && Wanted(o, *p) && !p->beam_id.empty() && p->beam_id != "auto") *beam = p->beam_id;
+      }
+    }
+    if (!beam->empty() && (*mesh = client.Mesh(*beam))) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  std::fprintf(
+      stderr, "kerf-monitor: %s within %.0f s\n",
+      beam->empty() ? "no tool tracks a beam" : ("no mesh of beam '" + *beam + "'").c_str(),
+      o.wait);
+  return false;
+}
+
+// The mesh drawn and the newest version heard of. A version stored without a
+// mesh (its reconstruction failed) publishes an empty one: the last mesh stays
+// drawn, and the title says so.
+struct ShownBeam {
+  TriangleMesh mesh;
+  MeshContours contours;
+  uint32_t drawn_version = 0;
+  uint32_t seen_version = 0;
+
+  explicit ShownBeam(const client::BeamMesh& m)
+      : mesh(ToMesh(m)),
+        contours(ComputeMeshContours(mesh)),
+        drawn_version(m.map_version),
+        seen_version(m.map_version) {}
+  // A newer version heard of: drawn when it has a mesh.
+  void Update(const client::BeamMesh& m) {
+    seen_version = m.map_version;
+    if (m.triangles.empty()) return;
+    mesh = ToMesh(m);
+    drawn_version = m.map_version;
+    contours = ComputeMeshContours(mesh);
+  }
+  std::string Title(const std::string& beam, size_t tools) const {
+    std::string title = "beam " + beam + " v" + std::to_string(drawn_version);
+    if (seen_version != drawn_version || mesh.triangles.empty()) {
+      title += " (v" + std::to_string(seen_version) + " has no mesh)";
+    }
+    return title + "  " + std::to_string(tools) + " tools  (kerf-monitor)";
+  }
+};
+
+// The latest pose of every wanted tool on `beam`, as drawn; their poses go to
+// `tools_json` for --view.
+std::vector<monitor::ToolMark> ToolMarks(const Client& client, const MonitorOptions& o,
+                                         const std::string& beam, nlohmann::json* tools_json) {
+  std::vector<monitor::ToolMark> marks;
+  for (const std::string& id : client.Tools()) {
+    auto p = client.Latest(id);
+    if (!p || !Wanted(o, *p) || p->beam_id != beam) continue;
+    monitor::ToolMark mark;
+    mark.T_beam_camera = PoseOf(*p);
+    mark.tracked = p->state == client::TrackingState::kOk;
+    char label[160];
+    std::snprintf(label, sizeof label, "%s %s %u tags %.1f ms", id.c_str(), ToString(p->state),
+                  p->markers_used, (p->receive_time - p->exposure_time) * 1e3);
+    mark.label = label;
+    marks.push_back(mark);
+    (*tools_json)[id] = PoseJson(mark.T_beam_camera);
+    (*tools_json)[id]["tracked"] = mark.tracked;
+  }
+  return marks;
+}
+
+// Where the drawn frames go: PNGs, a video, a window.
+class FrameWriters {
+ public:
+  explicit FrameWriters(const MonitorOptions& o) : o_(o) {}
+  bool Open() {
+    if (!o_.png_dir.empty()) std::filesystem::create_directories(o_.png_dir);
+    if (o_.video.empty()) return true;
+    const std::string ext = std::filesystem::path(o_.video).extension().string();
+    const int fourcc = ext == ".avi" ? cv::VideoWriter::fourcc('M', 'J', 'P', 'G')
+                                     : cv::VideoWriter::fourcc('m', 'p', '4', 'v');
+    if (!writer_.open(o_.video, fourcc, o_.fps, cv::Size(o_.width, o_.height), true)) {
+      std::fprintf(stderr, "kerf-monitor: cannot write the video %s\n", o_.video.c_str());
+      return false;
+    }
+    return true;
+  }
+  // False when the window was closed (Esc).
+  bool Write(const cv::Mat& frame, int index) {
+    if (!o_.png_dir.empty()) {
+      char name[32];
+      std::snprintf(name, sizeof name, "frame_%05d.png", index);
+      cv::imwrite((std::filesystem::path(o_.png_dir) / name).string(), frame);
+    }
+    if (writer_.isOpened()) writer_.write(frame);
+#ifdef KERF_MONITOR_HIGHGUI
+    if (o_.show) {
+      cv::imshow("kerf-monitor", frame);
+      if (cv::waitKey(1) == 27) return false;
+    }
+#endif
+    return true;
+  }
+
+ private:
+  const MonitorOptions& o_;
+  cv::VideoWriter writer_;
+};
+
+nlohmann::json ViewJson(const monitor::View& view, const std::string& beam, uint32_t version,
+                        nlohmann::json frames) {
+  const Camera& c = view.camera;
+  return {{"beam_id", beam},
+          {"map_version", version},
+          {"width", c.width},
+          {"height", c.height},
+          {"fx", c.fx()},
+          {"fy", c.fy()},
+          {"cx", c.cx()},
+          {"cy", c.cy()},
+          {"T_beam_view", PoseJson(view.T_beam_view)},
+          {"frames", std::move(frames)}};
+}
+
+int RunMonitor(MonitorOptions o) {
   ClientOptions options;
-  options.domain_id = domain;
+  options.domain_id = o.domain;
   std::string error;
   auto client = Client::Create(options, &error);
   if (!client) {
     std::fprintf(stderr, "kerf-monitor: %s\n", error.c_str());
     return 1;
   }
-  if (!client->WaitForServer(wait)) {
-    std::fprintf(stderr, "kerf-monitor: no kerfd on DDS domain %d within %.0f s\n", domain, wait);
+  if (!client->WaitForServer(o.wait)) {
+    std::fprintf(stderr, "kerf-monitor: no kerfd on DDS domain %d within %.0f s\n", o.domain,
+                 o.wait);
     return 1;
   }
-
-  // The beam: given, or the one the first tracking tool refers to; its mesh
-  // arrives on kerf/beam_mesh (TRANSIENT_LOCAL: already there for a late joiner).
-  auto wanted = [&](const client::ToolPose& p) { return tool.empty() || p.tool_id == tool; };
-  const auto t_wait = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait);
+  std::string beam = o.beam;
   std::optional<client::BeamMesh> mesh;
-  while (std::chrono::steady_clock::now() < t_wait) {
-    if (beam.empty()) {
-      for (const std::string& id : client->Tools()) {
-        auto p = client->Latest(id);
-        if (p && wanted(*p) && !p->beam_id.empty() && p->beam_id != "auto") beam = p->beam_id;
-      }
-    }
-    if (!beam.empty() && (mesh = client->Mesh(beam))) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  if (!mesh) {
-    std::fprintf(
-        stderr, "kerf-monitor: %s within %.0f s\n",
-        beam.empty() ? "no tool tracks a beam" : ("no mesh of beam '" + beam + "'").c_str(), wait);
-    return 1;
-  }
-  TriangleMesh beam_mesh = ToMesh(*mesh);
-  uint32_t mesh_version = mesh->map_version;  // the version drawn
-  uint32_t seen_version = mesh->map_version;  // the newest version heard of
-  MeshContours contours = ComputeMeshContours(beam_mesh);
-  if (beam_mesh.triangles.empty()) {
-    // A version stored without a mesh (its reconstruction failed) publishes
-    // an empty one: the tools are still drawn.
+  if (!WaitForBeamMesh(*client, o, &beam, &mesh)) return 1;
+  ShownBeam shown(*mesh);
+  if (shown.mesh.triangles.empty()) {
     std::fprintf(stderr, "kerf-monitor: beam %s v%u has no mesh: drawing the tool cameras only\n",
-                 beam.c_str(), mesh_version);
+                 beam.c_str(), shown.drawn_version);
   }
 
   std::vector<Eigen::Vector3d> tool_positions;
   for (const std::string& id : client->Tools()) {
     auto p = client->Latest(id);
-    if (p && wanted(*p) && p->beam_id == beam && p->state == client::TrackingState::kOk) {
+    if (p && Wanted(o, *p) && p->beam_id == beam && p->state == client::TrackingState::kOk) {
       tool_positions.push_back(PoseOf(*p).translation());
     }
   }
-  const monitor::View view = monitor::FitView(beam_mesh, tool_positions, width, height);
-  monitor::DrawStyle style;
-
-  cv::VideoWriter writer;
-  if (!video.empty()) {
-    const std::string ext = std::filesystem::path(video).extension().string();
-    const int fourcc = ext == ".avi" ? cv::VideoWriter::fourcc('M', 'J', 'P', 'G')
-                                     : cv::VideoWriter::fourcc('m', 'p', '4', 'v');
-    if (!writer.open(video, fourcc, fps, cv::Size(width, height), true)) {
-      std::fprintf(stderr, "kerf-monitor: cannot write the video %s\n", video.c_str());
-      return 1;
-    }
-  }
+  const monitor::View view = monitor::FitView(shown.mesh, tool_positions, o.width, o.height);
+  const monitor::DrawStyle style;
+  FrameWriters writers(o);
+  if (!writers.Open()) return 1;
 
   nlohmann::json frames_json = nlohmann::json::array();
   cv::Mat frame;
@@ -169,78 +284,30 @@ int Run(int argc, char** argv) {
   const auto start = std::chrono::steady_clock::now();
   for (int i = 0;; ++i) {
     const auto due = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                 std::chrono::duration<double>(i / fps));
-    if (due - start > std::chrono::duration<double>(duration)) break;
+                                 std::chrono::duration<double>(i / o.fps));
+    if (due - start > std::chrono::duration<double>(o.duration)) break;
     std::this_thread::sleep_until(due);
-    // A new version of the beam (mapping finished): redraw its contours. A
-    // version stored without a mesh (its reconstruction failed) publishes an
-    // empty one: keep drawing the last mesh, and say so in the title.
-    if (auto m = client->Mesh(beam); m && m->map_version != seen_version) {
-      seen_version = m->map_version;
-      if (!m->triangles.empty()) {
-        beam_mesh = ToMesh(*m);
-        mesh_version = m->map_version;
-        contours = ComputeMeshContours(beam_mesh);
-      }
-    }
-    std::vector<monitor::ToolMark> marks;
+    if (auto m = client->Mesh(beam); m && m->map_version != shown.seen_version) shown.Update(*m);
     nlohmann::json tools_json = nlohmann::json::object();
-    for (const std::string& id : client->Tools()) {
-      auto p = client->Latest(id);
-      if (!p || !wanted(*p) || p->beam_id != beam) continue;
-      monitor::ToolMark mark;
-      mark.T_beam_camera = PoseOf(*p);
-      mark.tracked = p->state == client::TrackingState::kOk;
-      char label[160];
-      std::snprintf(label, sizeof label, "%s %s %u tags %.1f ms", id.c_str(), ToString(p->state),
-                    p->markers_used, (p->receive_time - p->exposure_time) * 1e3);
-      mark.label = label;
-      marks.push_back(mark);
-      tools_json[id] = PoseJson(mark.T_beam_camera);
-      tools_json[id]["tracked"] = mark.tracked;
-    }
-    std::string title = "beam " + beam + " v" + std::to_string(mesh_version);
-    if (seen_version != mesh_version || beam_mesh.triangles.empty()) {
-      title += " (v" + std::to_string(seen_version) + " has no mesh)";
-    }
-    title += "  " + std::to_string(marks.size()) + " tools  (kerf-monitor)";
-    frame = monitor::DrawFrame(style, view, &contours, marks, title);
-    if (!png_dir.empty()) {
-      char name[32];
-      std::snprintf(name, sizeof name, "frame_%05d.png", written);
-      cv::imwrite((std::filesystem::path(png_dir) / name).string(), frame);
-    }
-    if (writer.isOpened()) writer.write(frame);
-#ifdef KERF_MONITOR_HIGHGUI
-    if (show) {
-      cv::imshow("kerf-monitor", frame);
-      if (cv::waitKey(1) == 27) break;
-    }
-#endif
+    const std::vector<monitor::ToolMark> marks = ToolMarks(*client, o, beam, &tools_json);
+    frame =
+        monitor::DrawFrame(style, view, &shown.contours, marks, shown.Title(beam, marks.size()));
+    if (!writers.Write(frame, written)) break;
     frames_json.push_back({{"index", written}, {"tools", tools_json}});
     ++written;
   }
-  if (!last.empty() && !frame.empty() && !cv::imwrite(last, frame)) {
-    std::fprintf(stderr, "kerf-monitor: cannot write %s\n", last.c_str());
+  if (!o.last.empty() && !frame.empty() && !cv::imwrite(o.last, frame)) {
+    std::fprintf(stderr, "kerf-monitor: cannot write %s\n", o.last.c_str());
     return 1;
   }
-  if (!view_path.empty()) {
-    const Camera& c = view.camera;
-    nlohmann::json out = {{"beam_id", beam},
-                          {"map_version", mesh_version},
-                          {"width", c.width},
-                          {"height", c.height},
-                          {"fx", c.fx()},
-                          {"fy", c.fy()},
-                          {"cx", c.cx()},
-                          {"cy", c.cy()},
-                          {"T_beam_view", PoseJson(view.T_beam_view)},
-                          {"frames", frames_json}};
-    std::ofstream(view_path) << out.dump(1) << "\n";
+  if (!o.view_path.empty()) {
+    std::ofstream(o.view_path)
+        << ViewJson(view, beam, shown.drawn_version, std::move(frames_json)).dump(1) << "\n";
   }
   std::printf("kerf-monitor: %d frames of beam %s v%u (%zu contour edges)%s%s%s%s\n", written,
-              beam.c_str(), mesh_version, contours.edges.size(), video.empty() ? "" : " -> ",
-              video.c_str(), last.empty() ? "" : ", last frame ", last.c_str());
+              beam.c_str(), shown.drawn_version, shown.contours.edges.size(),
+              o.video.empty() ? "" : " -> ", o.video.c_str(), o.last.empty() ? "" : ", last frame ",
+              o.last.c_str());
   return written > 0 ? 0 : 1;
 }
 
@@ -248,7 +315,11 @@ int Run(int argc, char** argv) {
 
 int main(int argc, char** argv) {
   try {
-    return Run(argc, argv);
+    MonitorOptions options;
+    if (const int exit_code = ParseMonitorOptions(argc, argv, &options); exit_code >= 0) {
+      return exit_code;
+    }
+    return RunMonitor(std::move(options));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "kerf-monitor: fatal: %s\n", e.what());
     return 1;

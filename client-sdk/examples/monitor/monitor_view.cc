@@ -1,7 +1,8 @@
-#include "client-sdk/examples/monitor/monitor_view.h"
+#include "monitor_view.h"
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <opencv2/imgproc.hpp>
 
 namespace kerf::monitor {
@@ -19,7 +20,7 @@ View FitView(const TriangleMesh& mesh, const std::vector<Eigen::Vector3d>& also_
   const Eigen::Vector3d centre = 0.5 * (lo + hi);
   const double radius = std::max(0.05, 0.5 * (hi - lo).norm());
 
-  const double fx = 0.5 * width / std::tan(0.5 * horizontal_fov_deg * M_PI / 180.0);
+  const double fx = 0.5 * width / std::tan(0.5 * horizontal_fov_deg * std::numbers::pi / 180.0);
   View view;
   view.camera = Camera::Pinhole(width, height, fx, fx, 0.5 * (width - 1), 0.5 * (height - 1));
   // The bounding sphere fits the narrower side of the image with a margin.
