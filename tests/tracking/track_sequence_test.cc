@@ -210,11 +210,17 @@ TEST(TrackCommand, WritesPosesStatsAndFrameLog) {
 
   std::vector<TumPose> poses;
   ASSERT_TRUE(ReadTumTrajectory(o.out_path, &poses).ok());
+  std::vector<std::string> columns;
+  bool sidecar = false;
+  ASSERT_TRUE(ReadTumSidecar(o.out_path, &poses, &columns, &sidecar).ok());
+  EXPECT_TRUE(sidecar);
+  EXPECT_EQ(columns, TrackingTumColumnNames());
   ASSERT_EQ(poses.size(), 6u);
   for (size_t i = 0; i < poses.size(); ++i) {
     EXPECT_DOUBLE_EQ(poses[i].timestamp, stamps[i].timestamp);
     EXPECT_LT(testing::PositionErrorMm(poses[i].T, stamps[i].T), 1.0);
     ASSERT_EQ(poses[i].extra.size(), 3u);  // markers_used rms_px state
+    EXPECT_TRUE(poses[i].extra[2] == "tracking" || poses[i].extra[2] == "relocalized");
   }
   nlohmann::json stats;
   std::ifstream(o.stats_path) >> stats;

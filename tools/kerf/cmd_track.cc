@@ -35,7 +35,9 @@ Status LoadTrackInputs(const TrackCommandOptions& options, TrackInputs* inputs) 
   KERF_RETURN_IF_ERROR(ReadMapFile(options.map_path, map.get()));
   if (map->markers.empty()) return Status::Error(options.map_path + ": the map has no markers");
   inputs->map = map;
-  KERF_RETURN_IF_ERROR(ReadCalibration(options.calib_path, &inputs->camera));
+  CalibrationSource calibration;
+  KERF_RETURN_IF_ERROR(ReadCalibration(options.calib_path, &inputs->camera, &calibration));
+  std::fprintf(stderr, "%s\n", DescribeCalibration(inputs->camera, calibration).c_str());
   if (!options.timestamps_path.empty()) {
     std::vector<TumPose> stamps;
     KERF_RETURN_IF_ERROR(ReadTumTrajectory(options.timestamps_path, &stamps));
@@ -107,8 +109,9 @@ int RunTrackImpl(const TrackCommandOptions& options) {
 int RunTrack(int argc, char** argv) {
   CLI::App app{
       "Track a camera against a stored beam map (markers only). Writes one TUM line per tracked "
-      "frame: timestamp tx ty tz qx qy qz qw markers_used rms_px state (T_beam_camera; state is "
-      "tracking or relocalized; lost frames have no line).",
+      "frame: timestamp tx ty tz qx qy qz qw (T_beam_camera; lost frames have no line), and "
+      "beside it OUTPUT.frames.csv: timestamp,markers_used,rms_px,state (tracking or "
+      "relocalized).",
       "kerf track"};
   TrackCommandOptions o;
   bool no_roi = false;
@@ -116,9 +119,11 @@ int RunTrack(int argc, char** argv) {
   app.add_option("--input", o.input,
                  "frames: an image folder (or DIR/*.png), a video file, or v4l2:/dev/videoN")
       ->required();
-  app.add_option("--calib", o.calib_path, "camera calibration (OpenCV FileStorage YAML)")
+  app.add_option("--calib", o.calib_path,
+                 "camera calibration (OpenCV/TSLAM YAML, ROS camera_info, Kalibr camchain)")
       ->required();
-  app.add_option("-o,--output", o.out_path, "poses (TUM with Kerf's extra columns)")->required();
+  app.add_option("-o,--output", o.out_path, "poses (TUM, 8 columns; extras in the .frames.csv)")
+      ->required();
   app.add_option("--stats", o.stats_path, "write latency percentiles and state counts (JSON)");
   app.add_option("--overlay", o.overlay_path,
                  "AR overlay: a video file (.mp4, .avi) or a folder (no extension) of PNGs");

@@ -28,7 +28,7 @@ struct TrackCommandOptions {
   std::string map_path;         // --map: beam map (.kmap), required
   std::string input;            // --input: image folder, video, v4l2:..., synthetic:..., required
   std::string calib_path;       // --calib: camera calibration (OpenCV YAML), required
-  std::string out_path;         // -o: poses (TUM with Kerf's extra columns), required
+  std::string out_path;         // -o: poses (TUM; extras in OUTPUT.frames.csv), required
   std::string stats_path;       // --stats: latency percentiles and state counts (JSON)
   std::string overlay_path;     // --overlay: video file or PNG folder of the AR view
   std::string mesh_path;        // --mesh: PLY whose contours the overlay draws

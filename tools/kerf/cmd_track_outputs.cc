@@ -19,7 +19,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// -o: T_beam_camera per frame with a pose, TUM with Kerf's extra columns.
+// -o: T_beam_camera per frame with a pose, TUM (8 columns) with Kerf's extras
+// in the OUTPUT.frames.csv sidecar (server/core/tum_trajectory.h).
 class TumPosesOutput : public TrackOutput {
  public:
   TumPosesOutput(std::string path, std::vector<std::string> header)
@@ -34,7 +35,7 @@ class TumPosesOutput : public TrackOutput {
     return Status::Ok();
   }
   Status Finish(const TrackSequenceSummary&) override {
-    return WriteTumTrajectory(path_, poses_, header_);
+    return WriteTumTrajectory(path_, poses_, header_, TrackingTumColumnNames());
   }
 
  private:
@@ -217,7 +218,7 @@ std::vector<std::unique_ptr<TrackOutput>> MakeTrackOutputs(const TrackCommandOpt
       options.out_path,
       std::vector<std::string>{
           "kerf track: T_beam_camera of " + inputs.map->beam_id + " (" + options.map_path + ")",
-          "timestamp tx ty tz qx qy qz qw markers_used rms_px state"}));
+          "timestamp tx ty tz qx qy qz qw"}));
   if (!options.frame_log_path.empty()) {
     outputs.push_back(std::make_unique<FrameLogOutput>(options.frame_log_path));
   }
