@@ -3,9 +3,17 @@ if(TARGET kerf_marker_render)
   add_executable(bench_markers bench_markers.cc)
   target_link_libraries(bench_markers PRIVATE kerf_marker_render kerf_markers benchmark::benchmark
                         kerf_warnings)
+  # Corner bias against blur and tag size on exact renders (docs/benchmarks/markers.md).
+  add_executable(bench_edge_bias bench_edge_bias.cc)
+  target_link_libraries(bench_edge_bias PRIVATE kerf_marker_render kerf_markers kerf_warnings)
 endif()
 # The evaluation on rendered sequences of the synthetic workshop (tools/synth).
 if(TARGET kerf_synth)
   add_executable(bench_marker_eval bench_marker_eval.cc)
   target_link_libraries(bench_marker_eval PRIVATE kerf_synth kerf_markers kerf_slam kerf_warnings)
+endif()
+# Detected corners and map scale against a ground-truth folder (docs/benchmarks/markers.md).
+if(TARGET kerf_synth)
+  add_executable(bench_corner_bias bench_corner_bias.cc)
+  target_link_libraries(bench_corner_bias PRIVATE kerf_synth kerf_markers kerf_slam kerf_warnings)
 endif()

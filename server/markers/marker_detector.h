@@ -76,6 +76,13 @@ struct MarkerDetectorOptions {
   // default: see docs/markers.md for the measured effect on pose jitter.
   bool stag_ellipse_refinement = false;
 
+  // ---- Corners of decoded STag markers ----
+  // Fit the sides again from the stretches where the black frame is thick
+  // (isolated_edge_refine.h): near the disc its edge pulls the sides outward
+  // under blur, which made quads up to 0.4 % too large and maps as much too
+  // small (docs/benchmarks/markers.md, "Scale bias").
+  bool isolated_edge_refinement = true;
+
   // ---- Quad search (STag) ----
   // Smallest and largest black-square side searched, pixels.
   double min_side_px = 9.0;

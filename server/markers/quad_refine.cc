@@ -1,5 +1,7 @@
 #include "server/markers/quad_refine.h"
 
+#include "server/markers/line_fit_frame.h"
+
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
@@ -8,7 +10,7 @@ namespace kerf {
 
 bool LocateStepEdge(const cv::Mat& gray, const Eigen::Vector2d& origin,
                     const Eigen::Vector2d& normal, double inner, double outer, double step,
-                    double min_gradient, Eigen::Vector2d* edge, double* weight) {
+                    double min_gradient, Eigen::Vector2d* edge, double* weight, double* spread) {
   constexpr int kMaxSamples = 128;
   double f[kMaxSamples];
   const int n = std::min(kMaxSamples, static_cast<int>(std::ceil((inner + outer) / step)) + 1);
@@ -43,8 +45,17 @@ bool LocateStepEdge(const cv::Mat& gray, const Eigen::Vector2d& origin,
     sum_ws += w * (s0 + k * step);
   }
   if (sum_w <= 0.0) return false;
-  *edge = origin + (sum_ws / sum_w) * normal;
+  const double centre = sum_ws / sum_w;
+  *edge = origin + centre * normal;
   *weight = best_g;
+  if (spread) {
+    double sum_wss = 0.0;
+    for (int k = lo; k <= hi; ++k) {
+      const double d = s0 + k * step - centre;
+      sum_wss += (g[k] - floor_g) * d * d;
+    }
+    *spread = std::sqrt(sum_wss / sum_w);
+  }
   return true;
 }
 
@@ -72,6 +83,17 @@ Eigen::Vector3d FitLine(const std::vector<Eigen::Vector2d>& pts, const std::vect
   return Eigen::Vector3d(normal.x(), normal.y(), -normal.dot(mean));
 }
 
+// The line with unit normal `normal` through the weighted mean of the points.
+Eigen::Vector3d FitLineWithNormal(const std::vector<Eigen::Vector2d>& pts,
+                                  const std::vector<double>& w, const Eigen::Vector2d& normal) {
+  double sw = 0.0, sd = 0.0;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    sw += w[i];
+    sd += w[i] * normal.dot(pts[i]);
+  }
+  return Eigen::Vector3d(normal.x(), normal.y(), -sd / sw);
+}
+
 bool Intersect(const Eigen::Vector3d& l1, const Eigen::Vector3d& l2, Eigen::Vector2d* p) {
   const Eigen::Vector3d x = l1.cross(l2);
   if (std::abs(x.z()) < 1e-12) return false;
@@ -83,30 +105,10 @@ bool Intersect(const Eigen::Vector3d& l1, const Eigen::Vector3d& l2, Eigen::Vect
 
 bool RefineQuadCorners(const cv::Mat& gray, const QuadRefineOptions& options, Quad* quad,
                        QuadEdges* edges, const Camera* camera, const Eigen::Vector2d& roi_offset) {
-  // With a camera, lines are fitted where they are straight: in the
-  // undistorted image of a virtual pinhole with the same fx, fy, cx, cy
-  // (pixel-like units, so the thresholds keep their meaning).
-  auto to_fit = [&](const Eigen::Vector2d& p, Eigen::Vector2d* v) {
-    if (!camera) {
-      *v = p;
-      return true;
-    }
-    Eigen::Vector2d n;
-    if (!camera->Undistort(p + roi_offset, &n)) return false;
-    *v = Eigen::Vector2d(camera->fx() * n.x() + camera->cx(), camera->fy() * n.y() + camera->cy());
-    return true;
-  };
-  auto from_fit = [&](const Eigen::Vector2d& v, Eigen::Vector2d* p) {
-    if (!camera) {
-      *p = v;
-      return true;
-    }
-    const Eigen::Vector3d ray((v.x() - camera->cx()) / camera->fx(),
-                              (v.y() - camera->cy()) / camera->fy(), 1.0);
-    if (!camera->Project(ray, p)) return false;
-    *p -= roi_offset;
-    return true;
-  };
+  // With a camera, lines are fitted where they are straight (LineFitFrame).
+  const LineFitFrame frame(camera, roi_offset);
+  auto to_fit = [&](const Eigen::Vector2d& p, Eigen::Vector2d* v) { return frame.ToFit(p, v); };
+  auto from_fit = [&](const Eigen::Vector2d& v, Eigen::Vector2d* p) { return frame.FromFit(v, p); };
   const Quad initial = *quad;
   Quad current = *quad;
   double min_side = 1e30;
@@ -115,9 +117,11 @@ bool RefineQuadCorners(const cv::Mat& gray, const QuadRefineOptions& options, Qu
   if (!(min_side > 2.0)) return false;
 
   QuadEdges found;
+  std::vector<double> spreads;
   for (int iteration = 0; iteration < std::max(1, options.iterations); ++iteration) {
     double sum_r2 = 0.0;
     int count = 0;
+    spreads.clear();
     for (int side = 0; side < 4; ++side) {
       const Eigen::Vector2d a = current[side];
       const Eigen::Vector2d b = current[(side + 1) % 4];
@@ -132,12 +136,15 @@ bool RefineQuadCorners(const cv::Mat& gray, const QuadRefineOptions& options, Qu
           std::clamp(options.inner_depth * length, options.min_search_px, max_search);
       const double outer =
           std::clamp(options.outer_depth * length, options.min_search_px, max_search);
-      const int samples = std::clamp(static_cast<int>(length), 8, 60);
+      const int samples =
+          std::clamp(static_cast<int>(options.samples_per_px * length), 8,
+                     static_cast<int>(std::lround(60 * std::max(1.0, options.samples_per_px))));
       // The first iteration starts from the rough contour polygon: a coarser
       // step there (cheaper, and its wider gradient stencil is more robust to
       // noise; measured: more small tags survive refinement).
-      const double step =
-          iteration == 0 && options.iterations > 1 ? 2.0 * options.step_px : options.step_px;
+      const double step = iteration == 0 && options.iterations > 1 && options.coarse_first
+                              ? 2.0 * options.step_px
+                              : options.step_px;
       std::vector<Eigen::Vector2d> pts;  // in the fitting frame
       std::vector<Eigen::Vector2d> pixel_pts;
       std::vector<double> weights;
@@ -166,16 +173,24 @@ bool RefineQuadCorners(const cv::Mat& gray, const QuadRefineOptions& options, Qu
         Eigen::Vector2d edge;
         double weight;
         Eigen::Vector2d fit_point;
+        double spread = 0.0;
         if (LocateStepEdge(gray, origin, normal, inner, outer, step, options.min_gradient, &edge,
-                           &weight) &&
+                           &weight, &spread) &&
             to_fit(edge, &fit_point)) {
           pts.push_back(fit_point);
           pixel_pts.push_back(edge);
           weights.push_back(weight);
+          spreads.push_back(spread);
         }
       }
       if (pts.size() < 4) return false;
-      Eigen::Vector3d line = FitLine(pts, weights, fit_outward);
+      // With fixed directions only the offset is fitted, along the start
+      // quad's side (in the fitting frame: `fit_outward` is its normal).
+      auto fit = [&](const std::vector<Eigen::Vector2d>& p, const std::vector<double>& w) {
+        return options.fixed_directions ? FitLineWithNormal(p, w, fit_outward)
+                                        : FitLine(p, w, fit_outward);
+      };
+      Eigen::Vector3d line = fit(pts, weights);
       // One round of outlier rejection (dust, a neighbour's edge).
       std::vector<double> residuals(pts.size());
       for (size_t i = 0; i < pts.size(); ++i) {
@@ -194,7 +209,7 @@ bool RefineQuadCorners(const cv::Mat& gray, const QuadRefineOptions& options, Qu
         }
       }
       if (inliers.size() < 4) return false;
-      if (inliers.size() < pts.size()) line = FitLine(inliers, inlier_weights, fit_outward);
+      if (inliers.size() < pts.size()) line = fit(inliers, inlier_weights);
       for (const Eigen::Vector2d& p : inliers) {
         const double r = line.head<2>().dot(p) + line.z();
         sum_r2 += r * r;
@@ -210,6 +225,10 @@ bool RefineQuadCorners(const cv::Mat& gray, const QuadRefineOptions& options, Qu
       if (!from_fit(corner, &next[i])) return false;
     }
     found.rms_px = count > 0 ? std::sqrt(sum_r2 / count) : 0.0;
+    if (!spreads.empty()) {
+      std::nth_element(spreads.begin(), spreads.begin() + spreads.size() / 2, spreads.end());
+      found.gradient_spread_px = spreads[spreads.size() / 2];
+    }
     current = next;
   }
   for (int i = 0; i < 4; ++i) {

@@ -33,6 +33,17 @@ struct QuadRefineOptions {
   double max_search_px = 4.0;
   // Search step along the normal, pixels.
   double step_px = 0.25;
+  // Edge points tried per pixel of side length, spread over [t_begin,
+  // t_end] (those in the skipped part are not sampled): at least 8, at most
+  // 60 x max(1, samples_per_px) a side.
+  double samples_per_px = 1.0;
+  // The first iteration searches at twice step_px (robust start from a rough
+  // contour polygon); off when the corners are already good.
+  bool coarse_first = true;
+  // Keep each side's direction from the input quad and fit only its offset
+  // (a second pass from good corners over part of the sides: the direction
+  // is better known from the whole side).
+  bool fixed_directions = false;
   // Least gradient peak (grey levels per pixel) for an edge point to count.
   double min_gradient = 4.0;
   int iterations = 3;
@@ -49,6 +60,9 @@ struct QuadEdges {
   std::array<std::vector<Eigen::Vector2d>, 4> points;
   std::array<Eigen::Vector3d, 4> lines;
   double rms_px = 0.0;  // RMS distance of the kept edge points to their lines
+  // Median width (weighted standard deviation, pixels) of the gradient
+  // peaks across the edges: grows with blur (~0.25 px on sharp renders).
+  double gradient_spread_px = 0.0;
 };
 
 // Refines `quad` (corners clockwise in the image) in place. False, with the
@@ -66,10 +80,12 @@ bool RefineQuadCorners(const cv::Mat& gray, const QuadRefineOptions& options, Qu
 
 // Locates a dark-to-bright step edge along `normal` (pointing to the bright
 // side) around `origin`, searching s in [-inner, outer] at `step` pixels: the
-// centroid of the gradient's peak. `weight` gets the peak gradient.
+// centroid of the gradient's peak. `weight` gets the peak gradient, `spread`
+// (optional) the peak's width (weighted standard deviation, pixels).
 bool LocateStepEdge(const cv::Mat& gray, const Eigen::Vector2d& origin,
                     const Eigen::Vector2d& normal, double inner, double outer, double step,
-                    double min_gradient, Eigen::Vector2d* edge, double* weight);
+                    double min_gradient, Eigen::Vector2d* edge, double* weight,
+                    double* spread = nullptr);
 
 // Bilinear sample of an 8-bit gray image; false outside [0, w-1] x [0, h-1].
 inline bool SampleBilinear(const cv::Mat& gray, double x, double y, double* value) {

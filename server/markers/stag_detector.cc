@@ -5,6 +5,7 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
+#include "server/markers/isolated_edge_refine.h"
 #include "server/markers/stag_disc_refine.h"
 #include "server/markers/stag_reader.h"
 
@@ -194,6 +195,21 @@ std::vector<MarkerDetection> StagDetector::Detect(const cv::Mat& image) {
     det.id = match.id;
     // The read code is the id's code turned counter-clockwise r times: the
     // printed corner i sits at candidate position i - r.
+    if (options_.isolated_edge_refinement) {
+      // Fit the sides again where their edges are isolated (away from the
+      // disc: isolated_edge_refine.h), blended in with the blur: on sharp
+      // views the first fit is as unbiased and, with every edge point, less
+      // noisy; keep the first fit if this one fails.
+      const double weight = IsolatedEdgeWeight(edges.gradient_spread_px);
+      Quad isolated = quad;
+      const QuadRefineOptions clean = StagIsolatedEdgeOptions(refine_options_, side);
+      if (weight > 0.0 &&
+          (RefineQuadCorners(gray, clean, &isolated, nullptr, camera, roi_offset) ||
+           (camera != nullptr && RefineQuadCorners(gray, clean, &(isolated = quad))))) {
+        for (int i = 0; i < 4; ++i) quad[i] += weight * (isolated[i] - quad[i]);
+        ++counts_.isolated_refined;
+      }
+    }
     for (int i = 0; i < 4; ++i) det.corners[i] = quad[(i - match.quarter_turns + 4) % 4];
     det.hamming = match.distance;
     det.margin = margin;

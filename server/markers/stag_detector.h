@@ -36,8 +36,9 @@ class StagDetector : public MarkerDetector {
     int candidates = 0;
     int refined = 0;
     int decoded = 0;
-    int soft_decoded = 0;    // of which accepted only by the soft decision
-    int skipped_inside = 0;  // candidates skipped: centred inside an accepted marker
+    int soft_decoded = 0;      // of which accepted only by the soft decision
+    int skipped_inside = 0;    // candidates skipped: centred inside an accepted marker
+    int isolated_refined = 0;  // decoded markers refit from their isolated edges
   };
   const Counts& last_counts() const { return counts_; }
 

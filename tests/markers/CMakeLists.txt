@@ -10,3 +10,4 @@ kerf_test(apriltag_aruco_test SOURCES apriltag_aruco_test.cc LIBS kerf_marker_re
 kerf_test(marker_pose_test SOURCES marker_pose_test.cc LIBS kerf_marker_render LABEL unit)
 kerf_test(stripes_test SOURCES stripes_test.cc LIBS kerf_stripes kerf_markers LABEL unit)
 kerf_test(detect_images_test SOURCES detect_images_test.cc LIBS kerf_marker_render nlohmann_json::nlohmann_json LABEL unit)
+kerf_test(corner_scale_bias_test SOURCES corner_scale_bias_test.cc LIBS kerf_marker_render LABEL unit)
