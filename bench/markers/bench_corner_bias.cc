@@ -15,6 +15,8 @@
 //   bench_corner_bias DIR [--family F] [--every K] [--max-frames N]
 //       [--no-lens] (detector without the camera model, as `kerf map` ran)
 //       [--no-bias-correction] (isolated_edge_refine.h off: the old corners)
+//       [--apriltag-own-corners] (libapriltag's corners, no edge-line refit)
+//       [--no-occlusion-check] (keep markers with a hidden corner)
 //       [--pre-blur SIGMA] (Gaussian blur on every frame before detection)
 //       [--gt-scale EPS] (also map the true corners scaled by 1 + EPS about
 //       each quad's centre: how the map's scale answers a quad-size bias)
@@ -145,10 +147,10 @@ bool FullyInImage(const synth::GtTag& t, const Camera& camera) {
 
 int Main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(
-        stderr,
-        "usage: bench_corner_bias DIR [--family F] [--every K] [--max-frames N] "
-        "[--no-lens] [--no-bias-correction] [--pre-blur SIGMA] [--gt-scale EPS] [--no-map]\n");
+    std::fprintf(stderr,
+                 "usage: bench_corner_bias DIR [--family F] [--every K] [--max-frames N] "
+                 "[--no-lens] [--no-bias-correction] [--apriltag-own-corners] "
+                 "[--no-occlusion-check] [--pre-blur SIGMA] [--gt-scale EPS] [--no-map]\n");
     return 2;
   }
   const std::string dir = argv[1];
@@ -158,6 +160,8 @@ int Main(int argc, char** argv) {
   bool lens = true;
   bool do_map = true;
   bool bias_correction = true;
+  bool apriltag_lines = true;
+  bool occlusion_check = true;
   double gt_scale = 0.0;
   double pre_blur = 0.0;
   for (int i = 2; i < argc; ++i) {
@@ -177,6 +181,10 @@ int Main(int argc, char** argv) {
       max_frames = std::atoi(next().c_str());
     } else if (a == "--no-lens") {
       lens = false;
+    } else if (a == "--apriltag-own-corners") {
+      apriltag_lines = false;
+    } else if (a == "--no-occlusion-check") {
+      occlusion_check = false;
     } else if (a == "--no-bias-correction") {
       bias_correction = false;
     } else if (a == "--no-map") {
@@ -201,6 +209,8 @@ int Main(int argc, char** argv) {
   det_options.family = family;
   if (lens) det_options.camera = seq.camera;
   det_options.isolated_edge_refinement = bias_correction;
+  det_options.apriltag_line_refinement = apriltag_lines;
+  det_options.drop_occluded_corners = occlusion_check;
   std::unique_ptr<MarkerDetector> detector;
   s = CreateMarkerDetector(det_options, &detector);
   if (!s.ok()) {
@@ -251,6 +261,10 @@ int Main(int argc, char** argv) {
         bool known = false;
         for (const synth::GtTag& g : f.tags) known |= g.id == d.id;
         wrong += !known;
+        if (!known && getenv("KERF_PRINT_WRONG")) {
+          std::fprintf(stderr, "frame %lld: id %d at (%.0f, %.0f) not in the ground truth\n",
+                       static_cast<long long>(f.frame), d.id, d.corners[0].x(), d.corners[0].y());
+        }
         continue;
       }
       const synth::GtTag& g = *it->second;

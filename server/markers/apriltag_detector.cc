@@ -10,6 +10,9 @@ extern "C" {
 
 #include <algorithm>
 #include <cstring>
+#include <optional>
+
+#include "server/markers/quad_refine.h"
 
 namespace kerf {
 namespace {
@@ -41,7 +44,10 @@ constexpr int kKerfFromAprilCorner[4] = {3, 2, 1, 0};
 class AprilTagDetector : public MarkerDetector {
  public:
   AprilTagDetector(const MarkerDetectorOptions& options, const FamilyEntry& entry)
-      : family_(options.family), entry_(entry) {
+      : family_(options.family),
+        entry_(entry),
+        camera_(options.camera),
+        line_refinement_(options.apriltag_line_refinement) {
     tag_family_ = entry.create();
     detector_ = apriltag_detector_create();
     const int bits =
@@ -77,6 +83,7 @@ class AprilTagDetector : public MarkerDetector {
         m.corners[kKerfFromAprilCorner[k]] =
             Eigen::Vector2d(det->p[k][0] - 0.5, det->p[k][1] - 0.5);
       }
+      if (line_refinement_) RefineCorners(gray, &m);
       m.hamming = det->hamming;
       // libapriltag does not report a runner-up; the family's minimum
       // distance minus the errors corrected twice bounds it from below.
@@ -89,8 +96,30 @@ class AprilTagDetector : public MarkerDetector {
   }
 
  private:
+  // libapriltag fits its quad's lines in the raw image, where a distorted
+  // lens bends them: Kerf's edge-line fit (quad_refine.h) with the camera
+  // model fits them where they are straight. Corners stay libapriltag's
+  // when the fit fails.
+  void RefineCorners(const cv::Mat& gray, MarkerDetection* m) const {
+    const Camera* camera = camera_ ? &*camera_ : nullptr;
+    Eigen::Vector2d roi_offset = Eigen::Vector2d::Zero();
+    if (camera) {
+      cv::Size whole;
+      cv::Point offset;
+      gray.locateROI(whole, offset);
+      roi_offset = Eigen::Vector2d(offset.x, offset.y);
+    }
+    Quad quad = m->corners;  // clockwise in the image, like STag's candidates
+    if (RefineQuadCorners(gray, refine_options_, &quad, nullptr, camera, roi_offset)) {
+      m->corners = quad;
+    }
+  }
+
   std::string family_;
   FamilyEntry entry_;
+  std::optional<Camera> camera_;
+  bool line_refinement_ = true;
+  QuadRefineOptions refine_options_;
   apriltag_family_t* tag_family_ = nullptr;
   apriltag_detector_t* detector_ = nullptr;
 };

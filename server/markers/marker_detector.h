@@ -82,6 +82,10 @@ struct MarkerDetectorOptions {
   // under blur, which made quads up to 0.4 % too large and maps as much too
   // small (docs/benchmarks/markers.md, "Scale bias").
   bool isolated_edge_refinement = true;
+  // Drop decoded markers with a hidden corner (ink inside or paper outside
+  // it reads wrong: corner_occlusion.h); their corners were fitted partly on
+  // the occluder and came out pixels off (issue 20, item 3).
+  bool drop_occluded_corners = true;
 
   // ---- Quad search (STag) ----
   // Smallest and largest black-square side searched, pixels.
@@ -103,6 +107,11 @@ struct MarkerDetectorOptions {
   // only ~20 px wide) and quad_sigma (Gaussian blur before quads, pixels).
   double apriltag_decimate = 1.0;
   double apriltag_sigma = 0.0;
+  // After libapriltag's own edge refinement, fit the border square's sides
+  // again with Kerf's edge-line fit, through the camera model when
+  // `camera` is set (libapriltag fits straight lines in the distorted
+  // image; docs/benchmarks/markers.md "AprilTag maps").
+  bool apriltag_line_refinement = true;
 
   // ---- ArUco ----
   // Corner refinement: OpenCV's "none", "subpix", "contour", "apriltag", or

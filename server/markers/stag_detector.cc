@@ -5,6 +5,7 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
+#include "server/markers/corner_occlusion.h"
 #include "server/markers/isolated_edge_refine.h"
 #include "server/markers/stag_disc_refine.h"
 #include "server/markers/stag_reader.h"
@@ -209,6 +210,13 @@ std::vector<MarkerDetection> StagDetector::Detect(const cv::Mat& image) {
         for (int i = 0; i < 4; ++i) quad[i] += weight * (isolated[i] - quad[i]);
         ++counts_.isolated_refined;
       }
+    }
+    if (options_.drop_occluded_corners &&
+        CheckCornerOcclusion(gray, quad, read.black, read.white).occluded_corner >= 0) {
+      // A corner hidden by a chip or the tool head: its lines were fitted
+      // partly on the occluder (corner_occlusion.h). Never report it.
+      ++counts_.occluded;
+      continue;
     }
     for (int i = 0; i < 4; ++i) det.corners[i] = quad[(i - match.quarter_turns + 4) % 4];
     det.hamming = match.distance;

@@ -39,6 +39,7 @@ class StagDetector : public MarkerDetector {
     int soft_decoded = 0;      // of which accepted only by the soft decision
     int skipped_inside = 0;    // candidates skipped: centred inside an accepted marker
     int isolated_refined = 0;  // decoded markers refit from their isolated edges
+    int occluded = 0;          // decoded markers dropped: a corner is hidden
   };
   const Counts& last_counts() const { return counts_; }
 

@@ -11,3 +11,4 @@ kerf_test(marker_pose_test SOURCES marker_pose_test.cc LIBS kerf_marker_render L
 kerf_test(stripes_test SOURCES stripes_test.cc LIBS kerf_stripes kerf_markers LABEL unit)
 kerf_test(detect_images_test SOURCES detect_images_test.cc LIBS kerf_marker_render nlohmann_json::nlohmann_json LABEL unit)
 kerf_test(corner_scale_bias_test SOURCES corner_scale_bias_test.cc LIBS kerf_marker_render LABEL unit)
+kerf_test(occluded_tag_test SOURCES occluded_tag_test.cc LIBS kerf_marker_render LABEL unit)
