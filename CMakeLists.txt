@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(Kerf VERSION 0.1.0 LANGUAGES C CXX
+project(Kerf VERSION 0.2.0 LANGUAGES C CXX
         DESCRIPTION "Tag-based object-centred pose server for augmented woodworking")
 
 set(CMAKE_CXX_STANDARD 20)
@@ -19,8 +19,13 @@ if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
 endif()
 
+# Debian's multiarch library folder whatever the prefix (docs/install.md).
+if(CMAKE_LIBRARY_ARCHITECTURE)
+  set(CMAKE_INSTALL_LIBDIR lib/${CMAKE_LIBRARY_ARCHITECTURE} CACHE PATH "object code libraries")
+endif()
 include(GNUInstallDirs)
 include(cmake/KerfWarnings.cmake)
+include(cmake/KerfVersion.cmake)
 
 # Real data the tests read in place (never copied into the project): the STag
 # codebooks, TSLAM's maps and calibration files. A clone sits beside ../shared.
@@ -57,3 +62,4 @@ if(KERF_BUILD_BENCH)
 endif()
 
 include(cmake/KerfInstall.cmake)
+include(cmake/KerfPackage.cmake)  # make package: the .deb (docs/install.md)

@@ -7,7 +7,7 @@ BUILD  := build/$(PRESET)
 # Lets ccache (when installed) reuse objects across clones in other folders.
 export CCACHE_BASEDIR := $(CURDIR)
 
-.PHONY: all deps configure build test demo bench asan format clean
+.PHONY: all deps configure build test demo bench asan format clean install package
 
 all: build
 
@@ -27,6 +27,15 @@ test: build
 # The README's main job: the end-to-end demo on the built-in synthetic workshop.
 demo: build
 	@bash tools/demo/run-demo.sh $(BUILD)
+
+# cmake --install into PREFIX (default /usr/local; DESTDIR works as usual).
+PREFIX ?= /usr/local
+install: build
+	@cmake --install $(BUILD) --prefix $(PREFIX)
+
+# The Debian package: $(BUILD)/kerf_<version>_amd64.deb (docs/install.md).
+package: build
+	@cd $(BUILD) && cpack -G DEB
 
 bench: build
 	@bash bench/run-benchmarks.sh $(BUILD)

@@ -11,7 +11,24 @@
  *   kerf_client_destroy(c);
  *
  * Strings are NUL-terminated UTF-8; ids longer than the fixed fields are
- * truncated. Every function is thread-safe. */
+ * truncated.
+ *
+ * Threading: every function is thread-safe. Callbacks (kerf_client_on_pose,
+ * kerf_client_on_mesh) run on a DDS receive thread: copy what you need and
+ * return; never call a blocking function (requests, wait_for_server,
+ * destroy) from a callback. Requests block the calling thread up to their
+ * timeout. kerf_client_destroy waits for running callbacks to return; after
+ * it no callback runs.
+ *
+ * Ownership: the caller owns every struct and buffer it passes in (the
+ * library only fills them). Arrays the library allocates (kerf_client_mesh)
+ * are freed with kerf_client_free. Pointers handed to callbacks are valid
+ * only during the call. A kerf_client is owned by its creator and freed by
+ * kerf_client_destroy. No exception crosses the boundary; failures are return
+ * codes (0/1 for queries, reply codes for requests).
+ *
+ * Versioning: kerf_client_version() is the release, and the protocol version
+ * says which kerfd versions this library talks to (docs/versioning.md). */
 #ifndef KERF_CLIENT_SDK_KERF_CLIENT_H_
 #define KERF_CLIENT_SDK_KERF_CLIENT_H_
 
@@ -54,6 +71,8 @@ typedef struct kerf_beam_info {
   uint32_t num_vertices;
   uint32_t num_triangles;
   double tag_size; /* metres */
+  char family[32]; /* marker family, e.g. "stag-hd11" */
+  double updated;  /* Unix s */
 } kerf_beam_info;
 
 /* Reply codes: 0 ok, 1 malformed, 2 unknown tool, 3 unknown beam, 4 busy,
@@ -107,6 +126,69 @@ KERF_CLIENT_API void kerf_client_free(void* p);
 
 /* Unix seconds now (the clock poses are stamped with). */
 KERF_CLIENT_API double kerf_now(void);
+
+/* ---- Since 0.2 (client-sdk/kerf_client_c_more.cc) ---- */
+
+/* The release ("0.2.0") and the DDS protocol version this library speaks. */
+KERF_CLIENT_API const char* kerf_client_version(void);
+KERF_CLIENT_API int kerf_client_protocol_version(void);
+
+/* Asks the server for a beam's mesh and waits until it is in the cache
+ * (then kerf_client_mesh returns it). Returns the reply code. */
+KERF_CLIENT_API int kerf_client_get_mesh(kerf_client* client, const char* beam_id, double timeout_s,
+                                         char* message, size_t message_len);
+/* Any request kind of kerf.idl (REQUEST_*), for tools and tests. */
+KERF_CLIENT_API int kerf_client_send_raw(kerf_client* client, int32_t kind, const char* tool_id,
+                                         const char* beam_id, double timeout_s, char* message,
+                                         size_t message_len);
+
+/* Called on a DDS thread for every mesh that arrives; the arrays are valid
+ * during the call only. Returns an id for kerf_client_remove_callback. */
+typedef void (*kerf_mesh_callback)(const char* beam_id, uint32_t map_version, const float* vertices,
+                                   size_t num_vertices, const uint32_t* triangles,
+                                   size_t num_triangles, void* user);
+KERF_CLIENT_API int kerf_client_on_mesh(kerf_client* client, kerf_mesh_callback callback,
+                                        void* user);
+
+/* Tools heard from so far: fills up to `capacity` ids of 64 chars each
+ * (ids[i * 64]), returns how many there are. */
+KERF_CLIENT_API size_t kerf_client_tools(const kerf_client* client, char* ids, size_t capacity);
+/* Beams heard on kerf/beam_info (no request): fills up to `capacity`,
+ * returns how many there are. */
+KERF_CLIENT_API size_t kerf_client_beams(const kerf_client* client, kerf_beam_info* beams,
+                                         size_t capacity);
+
+/* The server's status (kerf/status). */
+typedef struct kerf_tool_status {
+  char tool_id[64];
+  char camera[128];
+  int32_t camera_state; /* 0 ok, 1 opening, 2 fault (retrying), 3 ended (reopening) */
+  char camera_message[256];
+  int32_t state; /* tracking state, as kerf_pose.state */
+  char beam_id[64];
+  uint32_t map_version;
+  double fps;
+  double latency_p50_ms; /* exposure -> publish, at the server */
+  double latency_p99_ms;
+  uint64_t frames_captured;
+  uint64_t frames_published;
+  uint64_t frames_dropped;
+  uint32_t camera_reopens;
+} kerf_tool_status;
+
+typedef struct kerf_server_status {
+  char server_id[64];
+  char version[32];
+  double stamp; /* Unix s */
+  uint32_t num_beams;
+  int32_t mapping_busy;
+  uint32_t num_tools; /* tools the server has (may exceed the capacity given) */
+} kerf_server_status;
+
+/* 1 and *out (plus up to `capacity` tools) filled when a status has
+ * arrived, 0 otherwise. */
+KERF_CLIENT_API int kerf_client_status(const kerf_client* client, kerf_server_status* out,
+                                       kerf_tool_status* tools, size_t capacity);
 
 #ifdef __cplusplus
 }

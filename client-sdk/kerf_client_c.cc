@@ -6,19 +6,11 @@
 #include <exception>
 
 #include "client-sdk/client.h"
+#include "client-sdk/kerf_client_c_internal.h"
 
-struct kerf_client {
-  std::unique_ptr<kerf::Client> client;
-};
+using kerf::client_c::Copy;
 
 namespace {
-
-void Copy(const std::string& s, char* out, size_t len) {
-  if (!out || len == 0) return;
-  const size_t n = std::min(len - 1, s.size());
-  std::memcpy(out, s.data(), n);
-  out[n] = '\0';
-}
 
 void ToC(const kerf::client::ToolPose& p, kerf_pose* out) {
   std::memset(out, 0, sizeof(*out));
@@ -138,6 +130,8 @@ int kerf_client_list_beams(kerf_client* client, double timeout_s, kerf_beam_info
     beams[i].num_vertices = r.beams[i].num_vertices;
     beams[i].num_triangles = r.beams[i].num_triangles;
     beams[i].tag_size = r.beams[i].tag_size;
+    Copy(r.beams[i].family, beams[i].family, sizeof(beams[i].family));
+    beams[i].updated = r.beams[i].updated;
   }
   return r.code;
 }

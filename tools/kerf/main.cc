@@ -1,53 +1,48 @@
-// `kerf`: one binary, git-style subcommands. A dispatch table over testable
-// functions; no argument parsing reaches into the algorithms.
+// `kerf`: one command, git-style subcommands, that starts in milliseconds.
+//
+// The light commands (help, version, the store) are linked into this binary
+// with only the libraries they use (Protobuf, SQLite). Every other command
+// needs the engine (OpenCV, Ceres, CGAL,
+// the renderer: ~270 shared libraries, ~0.25 s of CPU just to load), so this
+// binary hands it to `kerf-engine`, which has them all, by exec'ing it with
+// the same arguments: a heavy command pays ~1 ms more, a light one never
+// loads the engine. docs/install.md has the measurements.
 #include <cstdio>
 #include <cstring>
 #include <string>
 
 #include "tools/kerf/commands.h"
-#include "tools/synth/synthetic_image_source.h"
+#include "tools/kerf/engine_exec.h"
+#include "tools/kerf/version_text.h"
 
 namespace {
 
 struct Command {
   const char* name;
-  int (*run)(int, char**);
+  int (*run)(int, char**);  // nullptr: an engine command (kerf-engine)
   const char* summary;
 };
 
-int RunEval(int argc, char** argv);
-
 constexpr Command kCommands[] = {
-    {"synth", kerf::cli::RunSynth, "render a synthetic workshop scene with exact ground truth"},
-    {"calibrate", kerf::cli::RunCalibrate, "calibrate a camera from board images"},
-    {"detect", kerf::cli::RunDetect, "detect markers in images, one JSON line per image"},
-    {"stripes", kerf::cli::RunStripes, "print-ready marker stripes (PDF/SVG)"},
-    {"map", kerf::cli::RunMap, "map a beam; info, export, import, merge maps"},
-    {"track", kerf::cli::RunTrack, "track a camera against a stored beam map"},
-    {"reconstruct", kerf::cli::RunReconstruct, "beam mesh from a map's tags"},
-    {"eval", RunEval, "evaluate poses or meshes against ground truth"},
+    {"synth", nullptr, "render a synthetic workshop scene with exact ground truth"},
+    {"calibrate", nullptr, "calibrate a camera from board images"},
+    {"detect", nullptr, "detect markers in images, one JSON line per image"},
+    {"stripes", nullptr, "print-ready marker stripes (PDF/SVG)"},
+    {"map", nullptr, "map a beam; info, export, import, merge maps"},
+    {"track", nullptr, "track a camera against a stored beam map"},
+    {"reconstruct", nullptr, "beam mesh from a map's tags"},
+    {"eval", nullptr, "evaluate poses or meshes against ground truth"},
     {"maps", kerf::cli::RunMaps, "the per-beam map store"},
-    {"watch", kerf::cli::RunWatch, "print poses a running kerfd publishes"},
-    {"request", kerf::cli::RunRequest,
-     "send one request to a running kerfd (map, relocalize, ...)"},
-    {"bench", kerf::cli::RunBench, "run Kerf's benchmarks"},
+    // The DDS clients: DDS discovery takes longer than loading the engine.
+    {"watch", nullptr, "print poses a running kerfd publishes"},
+    {"request", nullptr, "send one request to a running kerfd (map, relocalize, ...)"},
+    {"bench", nullptr, "run Kerf's benchmarks"},
 };
 
 void PrintUsage(FILE* out) {
   std::fprintf(out, "usage: kerf <command> [options]   (kerf <command> --help for details)\n\n");
   for (const Command& c : kCommands) std::fprintf(out, "  %-12s %s\n", c.name, c.summary);
-}
-
-int RunEval(int argc, char** argv) {
-  if (argc >= 2 && std::strcmp(argv[1], "mesh") == 0)
-    return kerf::cli::RunEvalMesh(argc - 1, argv + 1);
-  if (argc >= 2 && std::strcmp(argv[1], "poses") == 0)
-    return kerf::cli::RunEvalPoses(argc - 1, argv + 1);
-  std::fprintf(argc >= 2 && std::strcmp(argv[1], "--help") == 0 ? stdout : stderr,
-               "usage: kerf eval mesh|poses [options]\n"
-               "  mesh   reconstruction error E_r of a mesh against a ground-truth mesh\n"
-               "  poses  trajectory error and coverage against ground-truth poses\n");
-  return argc >= 2 && std::strcmp(argv[1], "--help") == 0 ? 0 : 2;
+  std::fprintf(out, "\n  --version    print the version, protocol and file format versions\n");
 }
 
 }  // namespace
@@ -58,14 +53,13 @@ int main(int argc, char** argv) {
     return argc < 2 ? 2 : 0;
   }
   if (std::strcmp(argv[1], "--version") == 0) {
-    std::printf("kerf %s\n", KERF_VERSION);
+    std::fputs(kerf::cli::VersionText().c_str(), stdout);
     return 0;
   }
-  // `--input synthetic:SCENE.json` works wherever an image source is taken.
-  const kerf::Status registered = kerf::synth::RegisterSyntheticImageSource();
-  if (!registered.ok()) std::fprintf(stderr, "kerf: %s\n", registered.message().c_str());
   for (const Command& c : kCommands) {
-    if (argv[1] == std::string(c.name)) return c.run(argc - 1, argv + 1);
+    if (argv[1] != std::string(c.name)) continue;
+    if (c.run != nullptr) return c.run(argc - 1, argv + 1);
+    return kerf::cli::ExecEngine(argc, argv);  // returns only on failure
   }
   std::fprintf(stderr, "kerf: unknown command '%s'\n\n", argv[1]);
   PrintUsage(stderr);
