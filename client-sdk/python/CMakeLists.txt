@@ -15,14 +15,17 @@ set(kerf_py_out ${KERF_PYTHON_DIR}/kerf)
 set(KERF_PYTHON_INSTALL_DIR lib/python3/dist-packages CACHE STRING
     "where the kerf package is installed (relative to the prefix)")
 
-pybind11_add_module(kerf_py_client MODULE client_module.cc)
+# NO_EXTRAS: no LTO (a minute of linking on a busy 2-core machine for nothing
+# measurable in a binding).
+pybind11_add_module(kerf_py_client MODULE NO_EXTRAS client_module.cc)
 target_link_libraries(kerf_py_client PRIVATE kerf_client kerf_warnings)
-pybind11_add_module(kerf_py_offline MODULE offline_module.cc)
+pybind11_add_module(kerf_py_offline MODULE NO_EXTRAS offline_module.cc)
 target_link_libraries(kerf_py_offline PRIVATE kerf_mapformat kerf_core kerf_tracking kerf_warnings)
 foreach(target kerf_py_client kerf_py_offline)
   string(REPLACE "kerf_py" "" module ${target})
   set_target_properties(${target} PROPERTIES
     OUTPUT_NAME ${module}
+    CXX_VISIBILITY_PRESET hidden
     LIBRARY_OUTPUT_DIRECTORY ${kerf_py_out}
     # Installed: libkerf_client sits in the system library folder.
     INSTALL_RPATH "")
