@@ -10,11 +10,22 @@
 # The store (/var/lib/kerf, systemd's StateDirectory) is never a packaged
 # file: removing or purging the package leaves it alone.
 set(KERF_SYSTEMD_UNIT_DIR lib/systemd/system CACHE STRING "systemd unit folder (relative to the prefix)")
-set(KERF_SYSCONF_DIR /etc/kerf CACHE PATH "kerfd's configuration folder")
 
 install(FILES deploy/systemd/kerfd.service DESTINATION ${KERF_SYSTEMD_UNIT_DIR})
-install(FILES deploy/debian/kerfd.yaml deploy/cyclonedds-loopback.xml
-        DESTINATION ${KERF_SYSCONF_DIR})
+# The configuration goes to /etc/kerf for the /usr prefix (the package) and
+# to PREFIX/etc/kerf otherwise, decided when installing: `cmake --install
+# --prefix /tmp/x` must not write the machine's /etc.
+install(CODE "
+  if(CMAKE_INSTALL_PREFIX STREQUAL \"/usr\")
+    set(kerf_etc /etc/kerf)
+  else()
+    set(kerf_etc \"\${CMAKE_INSTALL_PREFIX}/etc/kerf\")
+  endif()
+  file(INSTALL DESTINATION \"\${kerf_etc}\" TYPE FILE FILES  # DESTDIR applies
+       \"${PROJECT_SOURCE_DIR}/deploy/debian/kerfd.yaml\"
+       \"${PROJECT_SOURCE_DIR}/deploy/cyclonedds-loopback.xml\")
+  message(STATUS \"kerf: prefix \${CMAKE_INSTALL_PREFIX} DESTDIR '\$ENV{DESTDIR}' -> \${kerf_etc}\")
+")
 install(FILES README.md docs/install.md docs/versioning.md docs/protocol.md docs/formats.md
               docs/core.md docs/tracking.md
         DESTINATION ${KERF_DOC_DIR})

@@ -19,6 +19,13 @@
 namespace kerf {
 namespace {
 
+// What a failure here means (printed with every failed expectation).
+constexpr const char* kWhy =
+    "\nA peer built from an earlier release's IDL no longer interoperates: an existing "
+    "@final type (or topic) of idl/kerf.idl changed. Existing types must stay as they "
+    "are; new fields go into new types on new topics (docs/versioning.md, "
+    "\"Compatibility\").";
+
 std::string Peer(const std::string& version) {
   return (testing::BinaryDir() / ("tests/client/peer_" + version)).string();
 }
@@ -64,7 +71,7 @@ TEST_P(ProtocolCompat, ThisClientAndAnOlderServer) {
   auto client = Client::Create(options, &error);
   ASSERT_TRUE(client) << error;
   ASSERT_TRUE(client->WaitForServer(20.0)) << ReadAll(log);
-  ASSERT_TRUE(WaitUntil([&] { return client->Latest("p1-tool").has_value(); }, 10.0));
+  ASSERT_TRUE(WaitUntil([&] { return client->Latest("p1-tool").has_value(); }, 10.0)) << kWhy;
   const auto pose = *client->Latest("p1-tool");
   EXPECT_EQ(pose.beam_id, "p1-beam");
   EXPECT_EQ(pose.state, client::TrackingState::kOk);
@@ -73,7 +80,7 @@ TEST_P(ProtocolCompat, ThisClientAndAnOlderServer) {
   EXPECT_EQ(client->Status()->server_id, "old-" + c.version);
   const client::RequestResult beams = client->ListBeams(c.requests_interoperate ? 10.0 : 3.0).get();
   if (c.requests_interoperate) {
-    EXPECT_TRUE(beams.ok) << beams.code << " " << beams.message;
+    EXPECT_TRUE(beams.ok) << beams.code << " " << beams.message << kWhy;
     ASSERT_EQ(beams.beams.size(), 1u);
     EXPECT_EQ(beams.beams[0].beam_id, "p1-beam");
     const client::RequestResult unknown = client->Relocalize("nope", "auto", 10.0).get();
@@ -103,11 +110,11 @@ TEST_P(ProtocolCompat, AnOlderClientAndThisServer) {
   ASSERT_TRUE(peer.Start({Peer(c.version), "client", std::to_string(c.domain + 1)}, {}, log));
   const std::optional<int> rc = peer.Wait(60.0);
   const std::string out = ReadAll(log);
-  EXPECT_NE(out.find("pose drill"), std::string::npos) << out;
-  EXPECT_NE(out.find("status kerfd-compat"), std::string::npos) << out;
+  EXPECT_NE(out.find("pose drill"), std::string::npos) << out << kWhy;
+  EXPECT_NE(out.find("status kerfd-compat"), std::string::npos) << out << kWhy;
   if (c.requests_interoperate) {
-    EXPECT_NE(out.find("reply code 0 beams 0"), std::string::npos) << out;
-    EXPECT_EQ(rc, std::optional<int>(0)) << out;
+    EXPECT_NE(out.find("reply code 0 beams 0"), std::string::npos) << out << kWhy;
+    EXPECT_EQ(rc, std::optional<int>(0)) << out << kWhy;
   } else {
     EXPECT_NE(out.find("no reply"), std::string::npos) << out;
   }
