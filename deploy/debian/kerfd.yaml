@@ -4,8 +4,8 @@
 # is /usr/share/doc/kerf/ (docs/protocol.md, "kerfd.yaml").
 #
 # Out of the box kerfd serves one synthetic tool ("demo", an orbit around the
-# beam origin) on loopback only, so `kerf watch` and the client SDKs can be
-# tried at once. Replace it with your cameras (see the example below).
+# beam origin) and the workshop screen on loopback only, so `kerf watch`, the
+# client SDKs and a browser can be tried at once. Replace it with your cameras (see the example below).
 
 server_id: kerfd
 log_level: info
@@ -23,6 +23,15 @@ ros2: true
 store: /var/lib/kerf/store
 
 status_period_s: 1.0
+
+# The workshop screen (3D view, AR view per tool, status and requests) at
+# http://127.0.0.1:8080/ on this machine (docs/web.md; three.js comes from
+# Debian's libjs-three). Any other address needs a token_file (and TLS):
+#   listen: 0.0.0.0:8080
+#   token_file: /etc/kerf/web-token   # openssl rand -hex 24 > /etc/kerf/web-token
+#   tls: {certificate: /etc/kerf/web.pem, key: /etc/kerf/web.key}
+web:
+  listen: 127.0.0.1:8080
 mapping_keypoints: true
 
 tools:

@@ -37,7 +37,7 @@ dpkg-deb -f "$DEB" Package Version Architecture Depends | tee "$WORK/control"
 [ "$(dpkg-deb -f "$DEB" Architecture)" = amd64 ] || fail "Architecture"
 DEPENDS=$(dpkg-deb -f "$DEB" Depends)
 for dep in libddsc0debian libopencv-core406 libopencv-imgcodecs406 libprotobuf32 libsqlite3-0 libsystemd0 \
-           libstdc++6 libc6 python3-numpy "python3 (>= 3.11)"; do
+           libssl3 libstdc++6 libc6 python3-numpy "python3 (>= 3.11)" libjs-three; do
   grep -q -- "$dep" <<<"$DEPENDS" || fail "Depends lacks $dep: $DEPENDS"
 done
 grep -q kerf_client <<<"$DEPENDS" && fail "Depends names the package's own library: $DEPENDS"
@@ -61,7 +61,8 @@ for f in usr/bin/kerf usr/bin/kerfd usr/bin/kerf-monitor usr/libexec/kerf/kerf-e
          usr/include/client-sdk/client.h usr/lib/x86_64-linux-gnu/cmake/Kerf/KerfConfig.cmake \
          usr/lib/python3/dist-packages/kerf/__init__.py usr/lib/systemd/system/kerfd.service \
          etc/kerf/kerfd.yaml etc/kerf/cyclonedds-loopback.xml usr/share/man/man1/kerf.1 \
-         usr/share/man/man1/kerfd.1 usr/share/man/man1/kerf-monitor.1 usr/share/doc/kerf/install.md; do
+         usr/share/man/man1/kerfd.1 usr/share/man/man1/kerf-monitor.1 usr/share/doc/kerf/install.md \
+         usr/share/kerf/web/index.html usr/share/kerf/web/app.js; do
   grep -qx "$f" "$WORK/contents" || fail "the package lacks /$f"
 done
 grep -q '^usr/lib/python3/dist-packages/kerf/_client.*\.so$' "$WORK/contents" || fail "no kerf/_client module"
@@ -104,10 +105,14 @@ UNIT="$ROOT/usr/lib/systemd/system/kerfd.service"
 START=$(sed -n 's/^ExecStart=//p' "$UNIT")
 PRE=$(sed -n 's/^ExecStartPre=//p' "$UNIT")
 [ "$START" = "/usr/bin/kerfd --config /etc/kerf/kerfd.yaml" ] || fail "ExecStart is '$START'"
-# The administrator's edit of the conffile: this test's DDS domain, and the
-# store systemd's StateDirectory would give, inside the root.
+# The administrator's edit of the conffile: this test's DDS domain, the
+# store systemd's StateDirectory would give, inside the root, a free port for
+# the web view and its installed page files (kerfd at /usr/bin finds
+# /usr/share/kerf/web by itself; in the root it is told).
 CONFIG="$ROOT/etc/kerf/kerfd.yaml"
-sed -i "s|^  domain: 0|  domain: $DOMAIN|; s|^store: /var/lib/kerf/store|store: $ROOT/var/lib/kerf/store|" "$CONFIG"
+grep -qx "  listen: 127.0.0.1:8080" "$CONFIG" || fail "kerfd.yaml does not serve the web view on loopback"
+sed -i "s|^  domain: 0|  domain: $DOMAIN|; s|^store: /var/lib/kerf/store|store: $ROOT/var/lib/kerf/store|
+        s|^  listen: 127.0.0.1:8080|  listen: 127.0.0.1:0\\n  assets: $ROOT/usr/share/kerf/web|" "$CONFIG"
 mkdir -p "$ROOT/var/lib/kerf/store"
 /usr/bin/python3 -c "
 import sys; sys.path.insert(0, '$SOURCE/tests/client')
@@ -133,6 +138,17 @@ with kerf.Client(domain_id=int(sys.argv[1])) as c:
     mesh = c.get_mesh("beam-7", timeout=10)
     assert mesh.vertices.shape == (8, 3), mesh
     print("poses and the beam-7 mesh from the installed kerfd")
+PY
+URL=$(sed -n 's/.*serving the workshop screen on \([^ ]*\).*/\1/p' "$WORK/kerfd.log" | head -1)
+[ -n "$URL" ] || { cat "$WORK/kerfd.log"; fail "the installed kerfd does not serve the web view"; }
+/usr/bin/python3 - "$URL" <<'PY' || fail "the web view's page or three.js (libjs-three) from the installed kerfd"
+import sys, urllib.request
+base = sys.argv[1].rstrip("/")
+for path, needle in (("/", b"<html"), ("/app.js", b""), ("/three/three.min.js", b"THREE")):
+    with urllib.request.urlopen(base + path, timeout=10) as r:
+        body = r.read()
+        assert r.status == 200 and needle in body, (path, r.status, body[:80])
+print("web view from the installed kerfd at", base)
 PY
 kill -TERM "$KERFD_PID"; wait "$KERFD_PID" || fail "kerfd did not exit 0 on SIGTERM"
 KERFD_PID=
