@@ -16,8 +16,10 @@ DOMAIN=79
 export PYTHONDONTWRITEBYTECODE=1
 WORK=$(mktemp -d /tmp/kerf-deb-test.XXXXXX)
 KERFD_PID=
+NOTIFY_PID=
 cleanup() {
   [ -n "$KERFD_PID" ] && kill "$KERFD_PID" 2>/dev/null || true
+  [ -n "$NOTIFY_PID" ] && kill "$NOTIFY_PID" 2>/dev/null || true
   rm -rf "$WORK"
 }
 trap cleanup EXIT
@@ -100,8 +102,23 @@ mkdir -p "$WORK/userstore"
 "$ROOT/usr/bin/kerf-monitor" --help | grep -q -- "--tool" || fail "kerf-monitor --help"
 ldd "$ROOT/usr/bin/kerfd" | grep -q "not found" && { ldd "$ROOT/usr/bin/kerfd"; fail "kerfd has unresolved libraries"; }
 
-step "kerfd from the installed unit's command line"
+step "the installed systemd unit"
 UNIT="$ROOT/usr/lib/systemd/system/kerfd.service"
+# systemd's own check of the installed unit (keys, values, that ExecStart's
+# binary is there and executable), with the root as the file system: the
+# root gets this machine's standard units (sysinit.target, ...) beside the
+# package's, which are not package files and do not disturb the removal.
+if command -v systemd-analyze >/dev/null && [ -d /usr/lib/systemd/system ]; then
+  cp -an /usr/lib/systemd/system/. "$ROOT/usr/lib/systemd/system/"
+  systemd-analyze verify --man=no --root="$ROOT" kerfd.service >"$WORK/verify.log" 2>&1 ||
+    { cat "$WORK/verify.log"; fail "systemd-analyze verify kerfd.service"; }
+  [ ! -s "$WORK/verify.log" ] || { cat "$WORK/verify.log"; fail "systemd-analyze verify warns"; }
+  echo "systemd-analyze verify: clean"
+else
+  echo "systemd-analyze not installed: unit not verified by systemd"
+fi
+
+step "kerfd from the installed unit's command line"
 START=$(sed -n 's/^ExecStart=//p' "$UNIT")
 PRE=$(sed -n 's/^ExecStartPre=//p' "$UNIT")
 [ "$START" = "/usr/bin/kerfd --config /etc/kerf/kerfd.yaml" ] || fail "ExecStart is '$START'"
@@ -119,7 +136,28 @@ import sys; sys.path.insert(0, '$SOURCE/tests/client')
 import pathlib, with_kerfd; with_kerfd.write_store(pathlib.Path('$ROOT/var/lib/kerf/store'))"
 ROOTED() { sed "s|/usr/bin/|$ROOT/usr/bin/|; s|/etc/kerf/|$ROOT/etc/kerf/|" <<<"$1"; }
 $(ROOTED "$PRE") >"$WORK/check.log" 2>&1 || { cat "$WORK/check.log"; fail "ExecStartPre (--check-config)"; }
-$(ROOTED "$START") >"$WORK/kerfd.log" 2>&1 &
+# Type=notify: kerfd must tell the service manager READY=1 (and STOPPING=1
+# on SIGTERM) on $NOTIFY_SOCKET, or systemd would time the start out. A
+# datagram socket stands in for systemd's.
+/usr/bin/python3 - "$WORK/notify.sock" "$WORK/notify.txt" <<'PY' &
+import socket, sys
+s = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM)
+s.bind(sys.argv[1])
+s.settimeout(180)
+with open(sys.argv[2], "w") as out:
+    while True:
+        try:
+            message = s.recv(4096).decode()
+        except socket.timeout:
+            break
+        out.write(message + "\n")
+        out.flush()
+        if "STOPPING=1" in message:
+            break
+PY
+NOTIFY_PID=$!
+for _ in $(seq 100); do [ -S "$WORK/notify.sock" ] && break; sleep 0.1; done
+NOTIFY_SOCKET="$WORK/notify.sock" $(ROOTED "$START") >"$WORK/kerfd.log" 2>&1 &
 KERFD_PID=$!
 /usr/bin/python3 - "$DOMAIN" <<'PY' || { cat "$WORK/kerfd.log"; fail "no poses from the installed kerfd"; }
 import sys, time
@@ -152,6 +190,11 @@ print("web view from the installed kerfd at", base)
 PY
 kill -TERM "$KERFD_PID"; wait "$KERFD_PID" || fail "kerfd did not exit 0 on SIGTERM"
 KERFD_PID=
+wait "$NOTIFY_PID" || true
+NOTIFY_PID=
+grep -q "^READY=1" "$WORK/notify.txt" || { cat "$WORK/notify.txt"; fail "kerfd never sent READY=1 (Type=notify)"; }
+grep -q "^STOPPING=1" "$WORK/notify.txt" || { cat "$WORK/notify.txt"; fail "kerfd never sent STOPPING=1"; }
+echo "sd_notify: $(tr '\n' ' ' <"$WORK/notify.txt")"
 
 step "remove and purge: the store stays"
 dpkg --root="$ROOT" -r kerf >"$WORK/dpkg-r.log" 2>&1 || { cat "$WORK/dpkg-r.log"; fail "dpkg -r"; }
