@@ -153,6 +153,9 @@ KERF_CLIENT_API int kerf_client_on_mesh(kerf_client* client, kerf_mesh_callback 
 /* Tools heard from so far: fills up to `capacity` ids of 64 chars each
  * (ids[i * 64]), returns how many there are. */
 KERF_CLIENT_API size_t kerf_client_tools(const kerf_client* client, char* ids, size_t capacity);
+/* Beams whose mesh is in the cache (kerf_client_mesh returns them), as
+ * kerf_client_tools: up to `capacity` ids of 64 chars, returns how many. */
+KERF_CLIENT_API size_t kerf_client_mesh_ids(const kerf_client* client, char* ids, size_t capacity);
 /* Beams heard on kerf/beam_info (no request): fills up to `capacity`,
  * returns how many there are. */
 KERF_CLIENT_API size_t kerf_client_beams(const kerf_client* client, kerf_beam_info* beams,

@@ -76,6 +76,13 @@ size_t kerf_client_tools(const kerf_client* client, char* ids, size_t capacity) 
   return tools.size();
 }
 
+size_t kerf_client_mesh_ids(const kerf_client* client, char* ids, size_t capacity) {
+  if (!client) return 0;
+  const std::vector<std::string> beams = client->client->MeshIds();
+  for (size_t i = 0; ids && i < beams.size() && i < capacity; ++i) Copy(beams[i], ids + i * 64, 64);
+  return beams.size();
+}
+
 size_t kerf_client_beams(const kerf_client* client, kerf_beam_info* beams, size_t capacity) {
   if (!client) return 0;
   const std::vector<kerf::client::BeamInfo> infos = client->client->Beams();

@@ -25,6 +25,7 @@ if(KERF_BUILD_TESTS)
     COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/client/with_kerfd.py
             --kerfd $<TARGET_FILE:kerfd> --domain 78
             --expect "^pose drill beam-7 seq" --expect "^mesh beam-7 v[0-9]+: 8 vertices, 12 triangles"
+            --expect "^cached meshes: .*beam-7"
             --expect "^refused as expected: relocalize: tool_id: unknown_tool"
             --expect "^server kerfd-test"
             -- ${KERF_MONO} ${kerf_cs_out}/KerfExample.exe --domain 78 --tool drill --beam beam-7)

@@ -138,6 +138,7 @@ internal static class Native {
   [DllImport(Lib)] public static extern int kerf_client_list_beams(IntPtr client, double timeoutS, [Out] BeamInfo[] beams, UIntPtr capacity, out UIntPtr count);
   [DllImport(Lib)] public static extern UIntPtr kerf_client_beams(IntPtr client, [Out] BeamInfo[] beams, UIntPtr capacity);
   [DllImport(Lib)] public static extern UIntPtr kerf_client_tools(IntPtr client, byte[] ids, UIntPtr capacity);
+  [DllImport(Lib)] public static extern UIntPtr kerf_client_mesh_ids(IntPtr client, byte[] ids, UIntPtr capacity);
   [DllImport(Lib)] public static extern int kerf_client_status(IntPtr client, out ServerStatus status, [Out] ToolStatus[] tools, UIntPtr capacity);
   [DllImport(Lib)] public static extern int kerf_client_mesh(IntPtr client, string beamId, out IntPtr vertices, out UIntPtr numVertices, out IntPtr triangles, out UIntPtr numTriangles, out uint mapVersion);
   [DllImport(Lib)] public static extern void kerf_client_free(IntPtr p);
@@ -246,15 +247,21 @@ public sealed class Client : IDisposable {
     return beams;
   }
 
-  public string[] Tools() {
+  // Tools heard from so far.
+  public string[] Tools() { return Ids(Native.kerf_client_tools); }
+
+  // Beams whose mesh is in the cache (TryGetMesh returns them).
+  public string[] MeshIds() { return Ids(Native.kerf_client_mesh_ids); }
+
+  private string[] Ids(Func<IntPtr, byte[], UIntPtr, UIntPtr> query) {
     var buffer = new byte[64 * 64];
-    int n = (int)Native.kerf_client_tools(H, buffer, (UIntPtr)64);
-    var tools = new string[Math.Min(n, 64)];
-    for (int i = 0; i < tools.Length; ++i) {
+    int n = (int)query(H, buffer, (UIntPtr)64);
+    var ids = new string[Math.Min(n, 64)];
+    for (int i = 0; i < ids.Length; ++i) {
       int end = Array.IndexOf(buffer, (byte)0, i * 64);
-      tools[i] = Encoding.UTF8.GetString(buffer, i * 64, (end < 0 ? i * 64 + 64 : end) - i * 64);
+      ids[i] = Encoding.UTF8.GetString(buffer, i * 64, (end < 0 ? i * 64 + 64 : end) - i * 64);
     }
-    return tools;
+    return ids;
   }
 
   public bool TryGetStatus(out ServerStatus status, out ToolStatus[] tools) {

@@ -73,6 +73,10 @@ TEST(CAbiTest, PosesRequestsAndMeshes) {
   EXPECT_EQ(nt, 18u);
   EXPECT_EQ(version, 1u);
   EXPECT_FLOAT_EQ(vertices[3 * 15 + 0], 1.2f);  // far corner of the 3x3 grid
+  char mesh_ids[4 * 64] = {};
+  ASSERT_EQ(kerf_client_mesh_ids(c, mesh_ids, 4), 1u);
+  EXPECT_STREQ(mesh_ids, "beam-c");
+  EXPECT_EQ(kerf_client_mesh_ids(c, nullptr, 0), 1u);  // how many, without a buffer
   kerf_client_free(vertices);
   kerf_client_free(triangles);
   EXPECT_GT(kerf_now(), 1.6e9);
@@ -85,6 +89,8 @@ TEST(CAbiTest, NullClientIsHarmless) {
   EXPECT_EQ(kerf_client_latest_pose(nullptr, "x", &p), 0);
   EXPECT_EQ(kerf_client_server_alive(nullptr), 0);
   EXPECT_EQ(kerf_client_list_beams(nullptr, 1.0, nullptr, 0, nullptr), KERF_CLIENT_BAD_ARGUMENT);
+  EXPECT_EQ(kerf_client_mesh_ids(nullptr, nullptr, 0), 0u);
+  EXPECT_EQ(kerf_client_tools(nullptr, nullptr, 0), 0u);
   kerf_client_destroy(nullptr);
 }
 

@@ -65,6 +65,7 @@ class KerfExample {
                           mesh.Vertices[0].ToString(System.Globalization.CultureInfo.InvariantCulture) + ", " +
                           mesh.Vertices[1].ToString(System.Globalization.CultureInfo.InvariantCulture) + ", " +
                           mesh.Vertices[2].ToString(System.Globalization.CultureInfo.InvariantCulture) + ")");
+      Console.WriteLine("cached meshes: " + string.Join(" ", client.MeshIds()));
       Kerf.ServerStatus status;
       Kerf.ToolStatus[] tools;
       if (client.TryGetStatus(out status, out tools))
