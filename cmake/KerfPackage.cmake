@@ -72,14 +72,15 @@ set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
 set(CPACK_DEBIAN_PACKAGE_HOMEPAGE "https://localhost/kerf")
 # Library dependencies from the binaries' NEEDED entries (dpkg-shlibdeps),
-# plus what the Python package imports and the web view's three.js (kerfd
+# plus the Python the binding modules were built for (this minor version
+# only: their ABI tag), what the Python package imports and the web view's three.js (kerfd
 # serves it from /usr/share/javascript/three, docs/web.md).
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS_PRIVATE_DIRS ${PROJECT_BINARY_DIR}/client-sdk)
 # No shlibs file: nothing outside this package links libkerf_client through
 # a Debian dependency. CPack adds its standard ldconfig postinst/postrm for
 # the library; those are the package's only maintainer scripts.
-set(CPACK_DEBIAN_PACKAGE_DEPENDS "python3 (>= 3.11), python3-numpy, libjs-three")
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "${KERF_PYTHON_DEB_DEPENDS}, libjs-three")
 set(CPACK_DEBIAN_PACKAGE_SUGGESTS "python3-matplotlib, mono-runtime")
 set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA ${PROJECT_SOURCE_DIR}/deploy/debian/conffiles)
 set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION ON)

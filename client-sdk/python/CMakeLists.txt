@@ -9,6 +9,12 @@
 set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Debian's Python (python3-numpy, pybind11)")
 find_package(Python3 COMPONENTS Interpreter Development.Module REQUIRED)
 find_package(pybind11 CONFIG REQUIRED)
+# The modules are built for this Python's ABI (cpython-3XY) only: the
+# package depends on exactly this minor version (cmake/KerfPackage.cmake).
+math(EXPR kerf_python_next_minor "${Python3_VERSION_MINOR} + 1")
+set(KERF_PYTHON_DEB_DEPENDS
+    "python3 (>= ${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}), python3 (<< ${Python3_VERSION_MAJOR}.${kerf_python_next_minor}), python3-numpy"
+    CACHE INTERNAL "the Debian dependencies of the Python package")
 
 set(KERF_PYTHON_DIR ${PROJECT_BINARY_DIR}/python CACHE INTERNAL "")
 set(kerf_py_out ${KERF_PYTHON_DIR}/kerf)

@@ -39,7 +39,7 @@ dpkg-deb -f "$DEB" Package Version Architecture Depends | tee "$WORK/control"
 [ "$(dpkg-deb -f "$DEB" Architecture)" = amd64 ] || fail "Architecture"
 DEPENDS=$(dpkg-deb -f "$DEB" Depends)
 for dep in libddsc0debian libopencv-core406 libopencv-imgcodecs406 libprotobuf32 libsqlite3-0 libsystemd0 \
-           libssl3 libstdc++6 libc6 python3-numpy "python3 (>= 3.11)" libjs-three; do
+           libssl3 libstdc++6 libc6 python3-numpy "python3 (>= 3.11)" "python3 (<< 3.12)" libjs-three; do
   grep -q -- "$dep" <<<"$DEPENDS" || fail "Depends lacks $dep: $DEPENDS"
 done
 grep -q kerf_client <<<"$DEPENDS" && fail "Depends names the package's own library: $DEPENDS"
@@ -93,7 +93,9 @@ step "the installed commands"
 "$ROOT/usr/bin/kerf" --version | tee "$WORK/version"
 grep -q "^kerf $VERSION$" "$WORK/version" || fail "kerf --version"
 grep -q "libkerf_client.so.${VERSION%.*}" "$WORK/version" || fail "kerf --version names the library"
-"$ROOT/usr/bin/kerf" --help | grep -q "^  track " || fail "kerf --help"
+# From PATH, as a user types it.
+[ "$(PATH="$ROOT/usr/bin:$PATH" command -v kerf)" = "$ROOT/usr/bin/kerf" ] || fail "kerf not on PATH"
+PATH="$ROOT/usr/bin:$PATH" kerf --help | grep -q "^  track " || fail "kerf --help from PATH"
 mkdir -p "$WORK/userstore"
 "$ROOT/usr/bin/kerf" maps --store "$WORK/userstore" list >"$WORK/maps.txt" 2>&1 || { cat "$WORK/maps.txt"; fail "kerf maps list"; }
 # A heavy command: kerf execs the installed kerf-engine (../libexec/kerf).
