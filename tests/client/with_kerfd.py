@@ -35,6 +35,16 @@ def write_store(store):
     (store / "beam-7.ids").write_text("1 2 3\n")
 
 
+def orbit_server_config(server_id, domain, store, source):
+    """The test kerfd.yaml: tools "drill" and "saw" on orbits, the store."""
+    return (f"server_id: {server_id}\nlog_level: info\nstatus_period_s: 0.2\n"
+            f"dds: {{domain: {domain}, config: '{source / 'deploy/cyclonedds-loopback.xml'}'}}\n"
+            f"store: '{store}'\n"
+            "tools:\n"
+            "  - {tool_id: drill, source: 'orbit:0.4', fps: 30, beam: auto, markers: [1, 2, 3]}\n"
+            "  - {tool_id: saw, source: 'orbit:0.6', fps: 30, beam: '', markers: [1]}\n")
+
+
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--kerfd", required=True)
@@ -51,15 +61,7 @@ def main():
         config = pathlib.Path(args.config) if args.config else work / "kerfd.yaml"
         if not args.config:
             write_store(work / "store")
-            config.write_text(
-                "server_id: kerfd-test\nlog_level: info\nstatus_period_s: 0.2\n"
-                f"dds: {{domain: {args.domain}, config: "
-                f"'{source / 'deploy/cyclonedds-loopback.xml'}'}}\n"
-                f"store: '{work / 'store'}'\n"
-                "tools:\n"
-                "  - {tool_id: drill, source: 'orbit:0.4', fps: 30, beam: auto, "
-                "markers: [1, 2, 3]}\n"
-                "  - {tool_id: saw, source: 'orbit:0.6', fps: 30, beam: '', markers: [1]}\n")
+            config.write_text(orbit_server_config("kerfd-test", args.domain, work / "store", source))
         log = open(work / "kerfd.log", "w")
         kerfd = subprocess.Popen([args.kerfd, "--config", str(config)], stdout=log,
                                  stderr=subprocess.STDOUT)
