@@ -55,6 +55,16 @@ for script in postinst postrm; do
   [ -z "$other" ] || fail "$script does more than ldconfig: $other"
 done
 dpkg-deb -I "$DEB" conffiles | grep -qx /etc/kerf/kerfd.yaml || fail "kerfd.yaml is not a conffile"
+# Depends against Debian itself: apt resolves the package's dependencies on
+# this Debian 12 machine's package lists (a simulation: nothing installed),
+# what `apt install ./kerf_<version>_amd64.deb` does on a fresh machine.
+if command -v apt-get >/dev/null; then
+  apt-get -s -o Debug::NoLocking=1 install "$DEB" >"$WORK/apt-s.log" 2>&1 ||
+    { cat "$WORK/apt-s.log"; fail "apt cannot resolve the package's Depends"; }
+  grep -q "^Inst kerf " "$WORK/apt-s.log" || { cat "$WORK/apt-s.log"; fail "apt would not install kerf"; }
+  grep -q "^Remv " "$WORK/apt-s.log" && { cat "$WORK/apt-s.log"; fail "installing kerf would remove packages"; }
+  echo "apt-get -s install: $(grep -c '^Inst ' "$WORK/apt-s.log") package(s) to install, dependencies resolved"
+fi
 
 step "contents"
 dpkg-deb -c "$DEB" | awk '{print $6}' | sed 's|^\./||' >"$WORK/contents"
