@@ -32,6 +32,9 @@ PACKAGES=(
   python3-yaml
   # C# binding of the C ABI (Mono), packaging (CPack .deb) and man pages
   mono-mcs mono-runtime dpkg-dev fakeroot help2man
+  # CPack's dpkg-shlibdeps step needs `file`; the .deb test verifies the unit
+  # with systemd-analyze
+  file systemd
 )
 
 missing=()
