@@ -8,7 +8,8 @@ set(kerf_idl_files
   ${CMAKE_CURRENT_SOURCE_DIR}/ros2/builtin_interfaces.idl
   ${CMAKE_CURRENT_SOURCE_DIR}/ros2/std_msgs.idl
   ${CMAKE_CURRENT_SOURCE_DIR}/ros2/geometry_msgs.idl
-  ${CMAKE_CURRENT_SOURCE_DIR}/ros2/tf2_msgs.idl)
+  ${CMAKE_CURRENT_SOURCE_DIR}/ros2/tf2_msgs.idl
+  ${CMAKE_CURRENT_SOURCE_DIR}/ros2/sensor_msgs.idl)
 
 # Generated files mirror the IDL tree under <build>/idl/gen (idlc writes
 # `#include "ros2/std_msgs.h"` for `#include "ros2/std_msgs.idl"`), so they are

@@ -3,7 +3,7 @@ file(GLOB kerf_cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.c
 add_library(kerf_cli STATIC ${kerf_cli_sources})
 target_include_directories(kerf_cli PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(kerf_cli
-  PUBLIC kerf_core kerf_markers kerf_synth kerf_stripes kerf_slam kerf_tracking kerf_reconstruct kerf_mapstore kerf_tslam_io kerf_client
+  PUBLIC kerf_core kerf_markers kerf_synth kerf_stripes kerf_slam kerf_tracking kerf_reconstruct kerf_mapstore kerf_tslam_io kerf_client kerf_record
          CLI11::CLI11 nlohmann_json::nlohmann_json
   PRIVATE kerf_warnings)
 target_compile_definitions(kerf_cli PRIVATE KERF_VERSION="${PROJECT_VERSION}")

@@ -18,5 +18,8 @@ int RunMaps(int argc, char** argv);         // cmd_maps.cc  (the per-beam store)
 int RunWatch(int argc, char** argv);        // cmd_watch.cc (client SDK example)
 int RunRequest(int argc, char** argv);      // cmd_request.cc (one request to kerfd)
 int RunBench(int argc, char** argv);        // cmd_bench.cc
+int RunRecord(int argc, char** argv);       // cmd_record.cc (a session into a ROS 2 bag)
+int RunReplay(int argc, char** argv);       // cmd_replay.cc (a bag back onto DDS)
+int RunBag(int argc, char** argv);          // cmd_bag.cc (kerf bag info)
 
 }  // namespace kerf::cli

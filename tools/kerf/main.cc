@@ -31,6 +31,9 @@ constexpr Command kCommands[] = {
     {"request", kerf::cli::RunRequest,
      "send one request to a running kerfd (map, relocalize, ...)"},
     {"bench", kerf::cli::RunBench, "run Kerf's benchmarks"},
+    {"record", kerf::cli::RunRecord, "record what kerfd publishes into a ROS 2 bag"},
+    {"replay", kerf::cli::RunReplay, "republish a recording on DDS with its timing"},
+    {"bag", kerf::cli::RunBag, "inspect a recording (kerf bag info)"},
 };
 
 void PrintUsage(FILE* out) {
