@@ -7,7 +7,7 @@ target_compile_definitions(kerf_test_main PRIVATE
   KERF_DEFAULT_BINARY_DIR="${PROJECT_BINARY_DIR}")
 
 # One folder per area, each with its own CMakeLists (kerf_test(...)).
-foreach(area core markers synth slam tracking reconstruct mapstore service client cli web)
+foreach(area core markers synth slam tracking reconstruct mapstore service client cli web record)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()

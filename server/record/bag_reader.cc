@@ -91,6 +91,16 @@ Status BagReader::Scan() {
     sqlite3* db = nullptr;
     KERF_RETURN_IF_ERROR(OpenDb(file, &db));
     sqlite3_stmt* st = nullptr;
+    // A file with no table at all is one a killed writer had just created.
+    sqlite3_prepare_v2(db, "SELECT COUNT(*) FROM sqlite_master;", -1, &st, nullptr);
+    const bool empty = st && sqlite3_step(st) == SQLITE_ROW && sqlite3_column_int(st, 0) == 0;
+    sqlite3_finalize(st);
+    st = nullptr;
+    if (empty) {
+      sqlite3_close(db);
+      empty_files_.insert(file);
+      continue;
+    }
     const char* sql =
         "SELECT t.id, t.name, t.type, t.serialization_format, t.offered_qos_profiles, "
         "COUNT(m.id), MIN(m.timestamp), MAX(m.timestamp) FROM topics t LEFT JOIN messages m "
@@ -149,6 +159,7 @@ Status BagReader::OpenFile(size_t index) {
   CloseFile();
   file_index_ = index;
   if (index >= files_.size()) return Status::Ok();
+  if (empty_files_.count(files_[index])) return OpenFile(index + 1);
   KERF_RETURN_IF_ERROR(OpenDb(files_[index], &db_));
   sqlite3_stmt* st = nullptr;
   sqlite3_prepare_v2(db_, "SELECT id, name FROM topics;", -1, &st, nullptr);

@@ -71,7 +71,8 @@ class BagReader {
   size_t file_index_ = 0;
   sqlite3* db_ = nullptr;
   sqlite3_stmt* select_ = nullptr;
-  std::map<int64_t, int> file_topics_;  // topics.id in the open file -> index
+  std::map<int64_t, int> file_topics_;
+  std::set<std::string> empty_files_;  // created, no schema yet (a kill)  // topics.id in the open file -> index
 };
 
 }  // namespace kerf::record

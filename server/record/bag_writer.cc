@@ -78,7 +78,10 @@ Status BagWriter::OpenFile() {
   // schema is the one ROS 2 Humble's sqlite3 plugin writes (schema version 3).
   KERF_RETURN_IF_ERROR(Exec("PRAGMA journal_mode=WAL;"));
   KERF_RETURN_IF_ERROR(Exec("PRAGMA synchronous=NORMAL;"));
+  // One transaction: a file killed while it is being created has all of
+  // the schema or none of it (readers skip a file with no tables).
   KERF_RETURN_IF_ERROR(Exec(
+      "BEGIN;"
       "CREATE TABLE schema(schema_version INTEGER PRIMARY KEY,ros_distro TEXT NOT NULL);"
       "CREATE TABLE metadata(id INTEGER PRIMARY KEY,metadata_version INTEGER NOT NULL,"
       "metadata TEXT NOT NULL);"
@@ -88,7 +91,7 @@ Status BagWriter::OpenFile() {
       "timestamp INTEGER NOT NULL, data BLOB NOT NULL);"
       "CREATE INDEX timestamp_idx ON messages (timestamp ASC);"));
   const std::string schema =
-      "INSERT INTO schema VALUES(3,'" + options_.ros_distro + "');";
+      "INSERT INTO schema VALUES(3,'" + options_.ros_distro + "');COMMIT;";
   KERF_RETURN_IF_ERROR(Exec(schema.c_str()));
   if (sqlite3_prepare_v2(db_, "INSERT INTO messages (timestamp, topic_id, data) VALUES (?, ?, ?);",
                          -1, &insert_, nullptr) != SQLITE_OK)
@@ -148,12 +151,12 @@ Status BagWriter::Write(int topic, int64_t timestamp_ns, const uint8_t* data, si
   if (closed_) return Status::Error("bag " + folder_ + ": closed");
   if (topic < 0 || topic >= static_cast<int>(topics_.size()))
     return Status::Error("bag " + folder_ + ": unknown topic handle " + std::to_string(topic));
-  FileState& file = files_.back();
   // Rotation before the message that would pass a limit.
-  const bool too_big = options_.max_file_bytes > 0 && file.count > 0 &&
-                       file.bytes + static_cast<int64_t>(size) > options_.max_file_bytes;
-  const bool too_long = options_.max_file_duration_s > 0 && file.count > 0 &&
-                        (timestamp_ns - file.start_ns) * 1e-9 >= options_.max_file_duration_s;
+  const FileState& current = files_.back();
+  const bool too_big = options_.max_file_bytes > 0 && current.count > 0 &&
+                       current.bytes + static_cast<int64_t>(size) > options_.max_file_bytes;
+  const bool too_long = options_.max_file_duration_s > 0 && current.count > 0 &&
+                        (timestamp_ns - current.start_ns) * 1e-9 >= options_.max_file_duration_s;
   if (too_big || too_long) {
     KERF_RETURN_IF_ERROR(CloseFile());
     KERF_RETURN_IF_ERROR(OpenFile());
@@ -188,6 +191,7 @@ Status BagWriter::Write(int topic, int64_t timestamp_ns, const uint8_t* data, si
   }
   sqlite3_clear_bindings(insert_);
   ++batch_messages_;
+  FileState& file = files_.back();
   if (file.count == 0) file.start_ns = timestamp_ns;
   file.end_ns = std::max(file.end_ns, timestamp_ns);
   ++file.count;

@@ -164,6 +164,9 @@ def read_bag(folder):
     messages, topics = [], {}
     for path in files:
         db = sqlite3.connect(path)
+        if db.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()[0] == 0:
+            db.close()  # created by a writer killed before its schema was committed
+            continue
         schema = db.execute("SELECT schema_version, ros_distro FROM schema").fetchall()
         if schema != [(3, "humble")]:
             raise SystemExit("%s: schema table %r, expected [(3, 'humble')]" % (path, schema))
