@@ -9,4 +9,4 @@ kerf_test(record_process_test SOURCES record_process_test.cc ../service/loopback
   LIBS kerf_record nlohmann_json::nlohmann_json LABEL integration TIMEOUT 180)
 target_compile_definitions(record_process_test PRIVATE
   KERF_READ_BAG_PY="${CMAKE_CURRENT_SOURCE_DIR}/read_bag.py")
-add_dependencies(record_process_test kerf kerfd)
+add_dependencies(record_process_test kerf kerf_engine kerfd)
