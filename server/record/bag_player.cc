@@ -93,11 +93,12 @@ Status PlayBag(const std::string& bag, const BagPlayerOptions& options,
       KERF_RETURN_IF_ERROR(reader->Next(&m, &end));
       if (end) break;
       if (first_ns < 0) first_ns = m.timestamp_ns;
-      const auto due = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
-                                (m.timestamp_ns - first_ns) * 1e-9 / options.rate));
+      const auto due =
+          t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
+                   (m.timestamp_ns - first_ns) * 1e-9 / options.rate));
       while (Clock::now() < due && !(stop && *stop))
-        std::this_thread::sleep_for(std::min<Clock::duration>(due - Clock::now(),
-                                                               std::chrono::milliseconds(50)));
+        std::this_thread::sleep_for(
+            std::min<Clock::duration>(due - Clock::now(), std::chrono::milliseconds(50)));
       const TopicWriter& w = writers[m.topic];
       CdrSample sample(w.type);
       if (!sample.Decode(m.data).ok() || dds_write(w.writer, sample.get()) < 0) {

@@ -72,7 +72,8 @@ class BagReader {
   sqlite3* db_ = nullptr;
   sqlite3_stmt* select_ = nullptr;
   std::map<int64_t, int> file_topics_;
-  std::set<std::string> empty_files_;  // created, no schema yet (a kill)  // topics.id in the open file -> index
+  std::set<std::string>
+      empty_files_;  // created, no schema yet (a kill)  // topics.id in the open file -> index
 };
 
 }  // namespace kerf::record

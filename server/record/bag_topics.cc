@@ -14,7 +14,8 @@ bool StartsWith(const std::string& s, const std::string& prefix) {
 }
 
 bool EndsWith(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
 }  // namespace
@@ -65,8 +66,8 @@ std::string OfferedQosYaml(bool reliable, bool transient_local, int depth) {
   return "- history: 1\n  depth: " + std::to_string(depth) +
          "\n  reliability: " + (reliable ? "1" : "2") +
          "\n  durability: " + (transient_local ? "1" : "2") + "\n  deadline:" + infinite +
-         "\n  lifespan:" + infinite + "\n  liveliness: 1\n  liveliness_lease_duration:" +
-         infinite + "\n  avoid_ros_namespace_conventions: false";
+         "\n  lifespan:" + infinite + "\n  liveliness: 1\n  liveliness_lease_duration:" + infinite +
+         "\n  avoid_ros_namespace_conventions: false";
 }
 
 std::string OfferedQosOfTopic(const std::string& dds_topic) {

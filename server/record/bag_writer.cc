@@ -41,12 +41,12 @@ Status BagWriter::Create(const std::string& folder, const BagWriterOptions& opti
 BagWriter::~BagWriter() { (void)Close(); }
 
 double BagWriter::Now() const {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
 std::string BagWriter::DbError(const std::string& what) const {
-  const std::string file = files_.empty() ? folder_ : (fs::path(folder_) / files_.back().relative_path).string();
+  const std::string file =
+      files_.empty() ? folder_ : (fs::path(folder_) / files_.back().relative_path).string();
   return "bag " + file + ": " + what + ": " + (db_ ? sqlite3_errmsg(db_) : "not open");
 }
 
@@ -57,7 +57,8 @@ Status BagWriter::Exec(const char* sql) {
     const std::string text = message ? message : sqlite3_errstr(rc);
     sqlite3_free(message);
     const std::string file = (fs::path(folder_) / files_.back().relative_path).string();
-    return Status::Error("bag " + file + ": " + text + " (in: " + std::string(sql).substr(0, 40) + ")");
+    return Status::Error("bag " + file + ": " + text + " (in: " + std::string(sql).substr(0, 40) +
+                         ")");
   }
   return Status::Ok();
 }
@@ -80,18 +81,17 @@ Status BagWriter::OpenFile() {
   KERF_RETURN_IF_ERROR(Exec("PRAGMA synchronous=NORMAL;"));
   // One transaction: a file killed while it is being created has all of
   // the schema or none of it (readers skip a file with no tables).
-  KERF_RETURN_IF_ERROR(Exec(
-      "BEGIN;"
-      "CREATE TABLE schema(schema_version INTEGER PRIMARY KEY,ros_distro TEXT NOT NULL);"
-      "CREATE TABLE metadata(id INTEGER PRIMARY KEY,metadata_version INTEGER NOT NULL,"
-      "metadata TEXT NOT NULL);"
-      "CREATE TABLE topics(id INTEGER PRIMARY KEY,name TEXT NOT NULL,type TEXT NOT NULL,"
-      "serialization_format TEXT NOT NULL,offered_qos_profiles TEXT NOT NULL);"
-      "CREATE TABLE messages(id INTEGER PRIMARY KEY,topic_id INTEGER NOT NULL,"
-      "timestamp INTEGER NOT NULL, data BLOB NOT NULL);"
-      "CREATE INDEX timestamp_idx ON messages (timestamp ASC);"));
-  const std::string schema =
-      "INSERT INTO schema VALUES(3,'" + options_.ros_distro + "');COMMIT;";
+  KERF_RETURN_IF_ERROR(
+      Exec("BEGIN;"
+           "CREATE TABLE schema(schema_version INTEGER PRIMARY KEY,ros_distro TEXT NOT NULL);"
+           "CREATE TABLE metadata(id INTEGER PRIMARY KEY,metadata_version INTEGER NOT NULL,"
+           "metadata TEXT NOT NULL);"
+           "CREATE TABLE topics(id INTEGER PRIMARY KEY,name TEXT NOT NULL,type TEXT NOT NULL,"
+           "serialization_format TEXT NOT NULL,offered_qos_profiles TEXT NOT NULL);"
+           "CREATE TABLE messages(id INTEGER PRIMARY KEY,topic_id INTEGER NOT NULL,"
+           "timestamp INTEGER NOT NULL, data BLOB NOT NULL);"
+           "CREATE INDEX timestamp_idx ON messages (timestamp ASC);"));
+  const std::string schema = "INSERT INTO schema VALUES(3,'" + options_.ros_distro + "');COMMIT;";
   KERF_RETURN_IF_ERROR(Exec(schema.c_str()));
   if (sqlite3_prepare_v2(db_, "INSERT INTO messages (timestamp, topic_id, data) VALUES (?, ?, ?);",
                          -1, &insert_, nullptr) != SQLITE_OK)

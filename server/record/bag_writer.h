@@ -110,8 +110,8 @@ class BagWriter {
   size_t batch_messages_ = 0;
   double batch_start_ = 0.0;
   double last_metadata_ = 0.0;
-  std::vector<TopicState> topics_;        // by handle
-  std::map<int, int> file_topic_ids_;     // handle -> topics.id in the current file
+  std::vector<TopicState> topics_;     // by handle
+  std::map<int, int> file_topic_ids_;  // handle -> topics.id in the current file
   std::vector<FileState> files_;
   uint64_t total_messages_ = 0;
   int64_t total_bytes_ = 0;

@@ -57,8 +57,8 @@ Status CdrSample::Decode(const uint8_t* data, size_t size) {
   // The normalizer byte-swaps in place: work on a copy.
   std::vector<char> buffer(data + kHeaderSize, data + size);
   uint32_t offset = 0;
-  if (dds_stream_normalize_data(buffer.data(), &offset, static_cast<uint32_t>(body), bswap,
-                                kXcdr1, type_->m_ops) == nullptr)
+  if (dds_stream_normalize_data(buffer.data(), &offset, static_cast<uint32_t>(body), bswap, kXcdr1,
+                                type_->m_ops) == nullptr)
     return Status::Error(what + "malformed (" + std::to_string(body) + " bytes)");
   dds_istream_t is;
   dds_istream_init(&is, static_cast<uint32_t>(body), buffer.data(), kXcdr1);

@@ -71,9 +71,9 @@ struct DdsRecorder::Impl {
     if (!always && !Wanted(bag_name) && !status) return Status::Ok();
     subscribed.insert(dds_topic);
     std::string error;
-    const dds_entity_t r = wire::CreateReader(participant.get(), DescriptorOf(bag_type),
-                                              dds_topic.c_str(), RecordReaderQos(dds_topic),
-                                              &error);
+    const dds_entity_t r =
+        wire::CreateReader(participant.get(), DescriptorOf(bag_type), dds_topic.c_str(),
+                           RecordReaderQos(dds_topic), &error);
     if (r <= 0) return Status::Error(error);
     const dds_entity_t rc = dds_create_readcondition(r, DDS_ANY_STATE);
     if (rc < 0) return Status::Error(wire::DdsError("dds_create_readcondition", rc));
@@ -153,8 +153,7 @@ void DdsRecorder::Loop() {
       ddsi_serdata* samples[kBatch];
       dds_sample_info_t infos[kBatch];
       while (true) {
-        const dds_return_t n =
-            dds_takecdr(reader.reader, samples, kBatch, infos, DDS_ANY_STATE);
+        const dds_return_t n = dds_takecdr(reader.reader, samples, kBatch, infos, DDS_ANY_STATE);
         if (n <= 0) break;
         const int64_t now = NowNs();
         for (int k = 0; k < n; ++k) {

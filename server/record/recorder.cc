@@ -6,13 +6,10 @@ namespace kerf::record {
 namespace {
 
 double SteadyNow() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-size_t QueuedSize(const RecordMessage& m) {
-  return m.encode ? m.estimated_bytes : m.data.size();
-}
+size_t QueuedSize(const RecordMessage& m) { return m.encode ? m.estimated_bytes : m.data.size(); }
 
 }  // namespace
 

@@ -123,8 +123,8 @@ TEST(CdrTest, EveryTruncationAndGarbageIsAnErrorNeverACrash) {
   const Bytes b = Serialize(&kerf_BeamMesh_desc, &m);
   CdrSample d(&kerf_BeamMesh_desc);
   for (size_t n = 0; n < b.size(); ++n)
-    EXPECT_FALSE(d.Decode(b.data(), n).ok()) << "a prefix of " << n << " of " << b.size()
-                                             << " bytes decoded";
+    EXPECT_FALSE(d.Decode(b.data(), n).ok())
+        << "a prefix of " << n << " of " << b.size() << " bytes decoded";
   ASSERT_TRUE(d.Decode(b).ok());
   EXPECT_EQ(d.as<kerf_BeamMesh>()->vertices._length, 30u);
   // A huge sequence length must be refused, not allocated.
@@ -154,8 +154,8 @@ TEST(BagTest, WritesRotatesAndReadsBackInOrder) {
   for (int i = 0; i < kPoses; ++i) {
     PoseFixture p(i);
     written.push_back(Serialize(&kerf_ToolPose_desc, &p.s));
-    ASSERT_TRUE(w->Write(pose_topic, 1'000'000'000LL * 1700000000 + i * 1'000'000, written.back().data(),
-                         written.back().size())
+    ASSERT_TRUE(w->Write(pose_topic, 1'000'000'000LL * 1700000000 + i * 1'000'000,
+                         written.back().data(), written.back().size())
                     .ok());
   }
   ASSERT_TRUE(w->Close().ok());
@@ -213,8 +213,10 @@ TEST(BagInteropTest, IndependentPythonReaderSeesTheSameMessages) {
     m.timestamp_ns = t_ns;
     m.data = Serialize(desc, sample);
     ASSERT_TRUE(rec->Push(std::move(m)));
-    expect["messages"].push_back(
-        {{"topic", BagTopicName(dds_topic)}, {"type", type}, {"timestamp", t_ns}, {"value", value}});
+    expect["messages"].push_back({{"topic", BagTopicName(dds_topic)},
+                                  {"type", type},
+                                  {"timestamp", t_ns},
+                                  {"value", value}});
     expect["topics"][BagTopicName(dds_topic)] = type;
     t_ns += 33'333'333;
   };
@@ -299,8 +301,8 @@ TEST(BagInteropTest, IndependentPythonReaderSeesTheSameMessages) {
   EXPECT_EQ(rec->Stats().written, expect["messages"].size());
   const fs::path expect_path = testing::TempDir() / "expect.json";
   std::ofstream(expect_path) << expect.dump();
-  const std::string cmd = std::string("/usr/bin/python3 ") + KERF_READ_BAG_PY + " " +
-                          bag.string() + " " + expect_path.string();
+  const std::string cmd = std::string("/usr/bin/python3 ") + KERF_READ_BAG_PY + " " + bag.string() +
+                          " " + expect_path.string();
   EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
 }
 
@@ -354,8 +356,8 @@ TEST(BagFaultTest, SigkillDuringRecordingLeavesAReadableBag) {
   }
   EXPECT_EQ(expected_seq, r->message_count());
   // The independent reader too (no expectations: decodes all, checks order).
-  const std::string cmd = std::string("/usr/bin/python3 ") + KERF_READ_BAG_PY + " " +
-                          bag.string() + " > /dev/null";
+  const std::string cmd =
+      std::string("/usr/bin/python3 ") + KERF_READ_BAG_PY + " " + bag.string() + " > /dev/null";
   EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
 }
 
@@ -370,7 +372,8 @@ TEST(BagFaultTest, FullDiskIsReportedAndPushGoesOn) {
   const pid_t child = fork();
   ASSERT_GE(child, 0);
   if (child == 0) {
-    if (unshare(CLONE_NEWNS) != 0 || mount("none", "/", nullptr, MS_REC | MS_PRIVATE, nullptr) != 0 ||
+    if (unshare(CLONE_NEWNS) != 0 ||
+        mount("none", "/", nullptr, MS_REC | MS_PRIVATE, nullptr) != 0 ||
         mount("tmpfs", dir.c_str(), "tmpfs", 0, "size=1m") != 0)
       _exit(77);
     RecorderOptions options;
@@ -392,8 +395,8 @@ TEST(BagFaultTest, FullDiskIsReportedAndPushGoesOn) {
       m.data[1] = 1;
       const auto t0 = std::chrono::steady_clock::now();
       rec->Push(std::move(m));
-      max_push_s = std::max(max_push_s, std::chrono::duration<double>(
-                                            std::chrono::steady_clock::now() - t0).count());
+      max_push_s = std::max(
+          max_push_s, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       ++pushed;
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }

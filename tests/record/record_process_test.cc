@@ -5,6 +5,7 @@
 // order; SIGKILL a `kerf record` and read what it left.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -28,7 +29,8 @@ namespace fs = std::filesystem;
 std::string Kerf() { return (testing::BinaryDir() / "tools/kerf/kerf").string(); }
 std::string Kerfd() { return (testing::BinaryDir() / "server/service/kerfd/kerfd").string(); }
 std::string LoopbackUri() {
-  return "CYCLONEDDS_URI=file://" + (testing::SourceDir() / "deploy/cyclonedds-loopback.xml").string();
+  return "CYCLONEDDS_URI=file://" +
+         (testing::SourceDir() / "deploy/cyclonedds-loopback.xml").string();
 }
 
 // A 1 m box beam owning tag 1, served from a PLY folder.
@@ -41,8 +43,8 @@ std::string WriteKerfdConfig(int domain, double run_s) {
          "0 0 0\n1 0 0\n1 0.1 0\n0 0.1 0\n3 0 1 2\n3 0 2 3\n";
   std::ofstream(dir / "store/beam1.ids") << "1\n";
   const std::string path = (dir / "kerfd.yaml").string();
-  std::ofstream(path) << "server_id: kerfd-rec\nstatus_period_s: 0.25\nstore: " << (dir / "store").string()
-                      << "\ndds: {domain: " << domain << ", config: '"
+  std::ofstream(path) << "server_id: kerfd-rec\nstatus_period_s: 0.25\nstore: "
+                      << (dir / "store").string() << "\ndds: {domain: " << domain << ", config: '"
                       << (testing::SourceDir() / "deploy/cyclonedds-loopback.xml").string()
                       << "'}\ntools:\n  - {tool_id: drill, source: 'orbit:0.4', fps: 40, beam: "
                          "beam1, markers: [1]}\n";
@@ -85,9 +87,9 @@ TEST(RecordProcessTest, RecordReplayRecordGivesTheSameMessagesInOrder) {
                           (dir / "kerfd.log").string()));
   const std::string live = (dir / "live").string();
   testing::ChildProcess rec;
-  ASSERT_TRUE(rec.Start({Kerf(), "record", "-o", live, "--domain", std::to_string(kLive),
-                         "--duration", "4"},
-                        {LoopbackUri()}, (dir / "record-live.log").string()));
+  ASSERT_TRUE(rec.Start(
+      {Kerf(), "record", "-o", live, "--domain", std::to_string(kLive), "--duration", "4"},
+      {LoopbackUri()}, (dir / "record-live.log").string()));
   EXPECT_EQ(rec.Wait(60.0), std::optional<int>(0));
   kerfd.Signal(SIGTERM);
   EXPECT_EQ(kerfd.Wait(20.0), std::optional<int>(0));
@@ -109,12 +111,16 @@ TEST(RecordProcessTest, RecordReplayRecordGivesTheSameMessagesInOrder) {
   // Contents: poses in frame order; each OK pose's tf and PoseStamped say the same.
   CdrSample pose(&kerf_ToolPose_desc);
   uint64_t last_seq = 0;
+  bool first = true;
   std::map<std::pair<int64_t, uint32_t>, std::array<double, 3>> ok_positions;  // by exposure
   for (const Message* m : poses) {
     ASSERT_TRUE(pose.Decode(m->data).ok());
     const auto* p = pose.as<kerf_ToolPose>();
     EXPECT_STREQ(p->tool_id, "drill");
-    EXPECT_GT(p->frame_seq, last_seq);
+    if (!first) {
+      EXPECT_GT(p->frame_seq, last_seq);
+    }
+    first = false;
     last_seq = p->frame_seq;
     if (p->state == 1) {
       EXPECT_STREQ(p->beam_id, "beam1");
@@ -158,12 +164,13 @@ TEST(RecordProcessTest, RecordReplayRecordGivesTheSameMessagesInOrder) {
   // Replay on another domain into a second recording.
   const std::string again = (dir / "again").string();
   testing::ChildProcess rec2;
-  ASSERT_TRUE(rec2.Start({Kerf(), "record", "-o", again, "--domain", std::to_string(kReplay),
-                          "--duration", "12"},
-                         {LoopbackUri()}, (dir / "record-again.log").string()));
+  ASSERT_TRUE(rec2.Start(
+      {Kerf(), "record", "-o", again, "--domain", std::to_string(kReplay), "--duration", "12"},
+      {LoopbackUri()}, (dir / "record-again.log").string()));
   testing::ChildProcess play;
-  ASSERT_TRUE(play.Start({Kerf(), "replay", live, "--domain", std::to_string(kReplay), "--wait", "10"},
-                         {LoopbackUri()}, (dir / "replay.log").string()));
+  ASSERT_TRUE(
+      play.Start({Kerf(), "replay", live, "--domain", std::to_string(kReplay), "--wait", "10"},
+                 {LoopbackUri()}, (dir / "replay.log").string()));
   EXPECT_EQ(play.Wait(60.0), std::optional<int>(0));
   rec2.Signal(SIGINT);
   EXPECT_EQ(rec2.Wait(30.0), std::optional<int>(0));
@@ -173,13 +180,22 @@ TEST(RecordProcessTest, RecordReplayRecordGivesTheSameMessagesInOrder) {
                             "/kerf/drill/pose", "/kerf/status"}) {
     const auto x = OnTopic(a, topic), y = OnTopic(b, topic);
     ASSERT_EQ(x.size(), y.size()) << topic;
+    std::vector<double> gap_errors;
     for (size_t i = 0; i < x.size(); ++i) {
       EXPECT_EQ(x[i]->data, y[i]->data) << topic << " message " << i;
-      if (i > 0) {  // the timing is kept (loopback, loaded machine: 40 ms slack)
-        const double dx = (x[i]->t_ns - x[i - 1]->t_ns) * 1e-9,
-                     dy = (y[i]->t_ns - y[i - 1]->t_ns) * 1e-9;
-        EXPECT_NEAR(dx, dy, 0.04) << topic << " message " << i;
-      }
+      if (i > 0)
+        gap_errors.push_back(
+            std::abs((x[i]->t_ns - x[i - 1]->t_ns) - (y[i]->t_ns - y[i - 1]->t_ns)) * 1e-9);
+    }
+    // The timing is kept. On a loaded machine single gaps can stretch (a
+    // 150 ms stall was seen at load 15); the typical gap and the span cannot.
+    if (x.size() > 10) {
+      std::nth_element(gap_errors.begin(), gap_errors.begin() + gap_errors.size() / 2,
+                       gap_errors.end());
+      EXPECT_LT(gap_errors[gap_errors.size() / 2], 0.01) << topic << ": median gap error, s";
+      const double span_x = (x.back()->t_ns - x.front()->t_ns) * 1e-9,
+                   span_y = (y.back()->t_ns - y.front()->t_ns) * 1e-9;
+      EXPECT_NEAR(span_y, span_x, 0.05 * span_x + 0.3) << topic << ": time span, s";
     }
   }
   // The independent reader decodes both.

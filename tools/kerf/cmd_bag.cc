@@ -99,7 +99,8 @@ int RunBagInfo(int argc, char** argv) {
 
 int RunBag(int argc, char** argv) {
   if (argc >= 2 && std::strcmp(argv[1], "info") == 0) return RunBagInfo(argc - 1, argv + 1);
-  const bool help = argc >= 2 && (std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0);
+  const bool help =
+      argc >= 2 && (std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0);
   std::fprintf(help ? stdout : stderr,
                "usage: kerf bag info SESSION [--json]\n"
                "  info   topics, types, counts, rates, time span and drops of a recording\n");
