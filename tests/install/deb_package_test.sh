@@ -39,7 +39,7 @@ dpkg-deb -f "$DEB" Package Version Architecture Depends | tee "$WORK/control"
 [ "$(dpkg-deb -f "$DEB" Architecture)" = amd64 ] || fail "Architecture"
 DEPENDS=$(dpkg-deb -f "$DEB" Depends)
 for dep in libddsc0debian libopencv-core406 libopencv-imgcodecs406 libprotobuf32 libsqlite3-0 libsystemd0 \
-           libssl3 libstdc++6 libc6 python3-numpy "python3 (>= 3.11)" libjs-three; do
+           libssl3 libstdc++6 libc6 python3-numpy "python3 (>= 3.11)" "python3 (<< 3.12)" libjs-three; do
   grep -q -- "$dep" <<<"$DEPENDS" || fail "Depends lacks $dep: $DEPENDS"
 done
 grep -q kerf_client <<<"$DEPENDS" && fail "Depends names the package's own library: $DEPENDS"
@@ -55,6 +55,16 @@ for script in postinst postrm; do
   [ -z "$other" ] || fail "$script does more than ldconfig: $other"
 done
 dpkg-deb -I "$DEB" conffiles | grep -qx /etc/kerf/kerfd.yaml || fail "kerfd.yaml is not a conffile"
+# Depends against Debian itself: apt resolves the package's dependencies on
+# this Debian 12 machine's package lists (a simulation: nothing installed),
+# what `apt install ./kerf_<version>_amd64.deb` does on a fresh machine.
+if command -v apt-get >/dev/null; then
+  apt-get -s -o Debug::NoLocking=1 install "$DEB" >"$WORK/apt-s.log" 2>&1 ||
+    { cat "$WORK/apt-s.log"; fail "apt cannot resolve the package's Depends"; }
+  grep -q "^Inst kerf " "$WORK/apt-s.log" || { cat "$WORK/apt-s.log"; fail "apt would not install kerf"; }
+  grep -q "^Remv " "$WORK/apt-s.log" && { cat "$WORK/apt-s.log"; fail "installing kerf would remove packages"; }
+  echo "apt-get -s install: $(grep -c '^Inst ' "$WORK/apt-s.log") package(s) to install, dependencies resolved"
+fi
 
 step "contents"
 dpkg-deb -c "$DEB" | awk '{print $6}' | sed 's|^\./||' >"$WORK/contents"
@@ -93,7 +103,9 @@ step "the installed commands"
 "$ROOT/usr/bin/kerf" --version | tee "$WORK/version"
 grep -q "^kerf $VERSION$" "$WORK/version" || fail "kerf --version"
 grep -q "libkerf_client.so.${VERSION%.*}" "$WORK/version" || fail "kerf --version names the library"
-"$ROOT/usr/bin/kerf" --help | grep -q "^  track " || fail "kerf --help"
+# From PATH, as a user types it.
+[ "$(PATH="$ROOT/usr/bin:$PATH" command -v kerf)" = "$ROOT/usr/bin/kerf" ] || fail "kerf not on PATH"
+PATH="$ROOT/usr/bin:$PATH" kerf --help | grep -q "^  track " || fail "kerf --help from PATH"
 mkdir -p "$WORK/userstore"
 "$ROOT/usr/bin/kerf" maps --store "$WORK/userstore" list >"$WORK/maps.txt" 2>&1 || { cat "$WORK/maps.txt"; fail "kerf maps list"; }
 # A heavy command: kerf execs the installed kerf-engine (../libexec/kerf).
