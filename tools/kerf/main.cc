@@ -38,6 +38,9 @@ constexpr Command kCommands[] = {
     {"watch", nullptr, "print poses a running kerfd publishes"},
     {"request", nullptr, "send one request to a running kerfd (map, relocalize, ...)"},
     {"bench", nullptr, "run Kerf's benchmarks"},
+    {"record", nullptr, "record what kerfd publishes into a ROS 2 bag"},
+    {"replay", nullptr, "republish a recording on DDS with its timing"},
+    {"bag", nullptr, "inspect a recording (kerf bag info)"},
 };
 
 void PrintUsage(FILE* out) {
