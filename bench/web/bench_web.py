@@ -32,6 +32,9 @@ def main():
     ap.add_argument("--domain", type=int, default=96)
     ap.add_argument("--json")
     ap.add_argument("--work", default=None, help="work folder (default: a temporary one)")
+    ap.add_argument("--untracked", action="store_true",
+                    help="the rendered cameras without tracking (beam \"\": every frame is published, "
+                         "idle): the AR path at camera rate, not limited by the tracker's CPU")
     ap.add_argument("--pose-only", action="store_true",
                     help="two orbit tools at 30 fps instead of the rendered cameras (no AR frames): "
                          "the pose path alone, not limited by tracking")
@@ -46,7 +49,9 @@ def main():
     else:
         w = os.path.join(work, "workshop")
         info = lib.render_workshop(w, frames=60)
-        tools, store, page = lib.image_tool("drill", w) + lib.image_tool("saw", w), info["store"], "ar/drill"
+        beam = '""' if args.untracked else "demo-beam"
+        tools = lib.image_tool("drill", w, beam=beam) + lib.image_tool("saw", w, beam=beam)
+        store, page = info["store"], "ar/drill"
     rows = []
     with lib.Kerfd(os.path.join(work, "kerfd"), args.domain, tools, store=store,
                    web_extra=f"ar_fps: {args.ar_fps}") as k:
@@ -102,7 +107,7 @@ def main():
                 for d in drivers:
                     d.quit()
         result = {"kerfd_alone_cpu_percent": round(base * 100, 1), "load_average_alone": round(load0, 1),
-                  "pose_only": args.pose_only,
+                  "pose_only": args.pose_only, "untracked": args.untracked,
                   "ar_fps_config": args.ar_fps, "seconds": args.seconds, "rows": rows,
                   "cpus": os.cpu_count()}
     if args.json:

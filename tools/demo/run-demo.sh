@@ -15,7 +15,10 @@
 #      identification from the store's tag ownership, and stream poses to two
 #      clients: kerf watch (fps, capture -> client latency, live accuracy
 #      against the rendered ground truth) and kerf-monitor (the beam's contours
-#      and the tool cameras in a 3D view, written as a video and a picture)
+#      and the tool cameras in a 3D view, written as a video and a picture);
+#      kerfd also serves the workshop screen (web view: 3D, AR per tool,
+#      status) on loopback: its URL is printed, and a headless Chromium
+#      takes web-3d.png and web-ar-<tool>.png from it
 #   7. print a summary; exit non-zero if any step failed
 #
 #   usage: tools/demo/run-demo.sh [BUILD_DIR]      (default build/release)
@@ -138,13 +141,15 @@ dds:
 ros2: true
 store: $STORE
 status_period_s: 1.0
+web:
+  listen: ${KERF_DEMO_WEB:-127.0.0.1:0}
 tools:
 EOF
   kerfd_tool drill drill 30 auto
   kerfd_tool saw saw 30 auto
   kerfd_tool mapper mapping 15 '""' # no beam: it maps one on request
 } >"$OUT/kerfd.yaml"
-"$KERFD" --config "$OUT/kerfd.yaml" --run-for $((STREAM_S + 120)) >"$LOG/kerfd.log" 2>&1 &
+"$KERFD" --config "$OUT/kerfd.yaml" --run-for $((STREAM_S + 200)) >"$LOG/kerfd.log" 2>&1 &
 KERFD_PID=$!
 trap 'kill $KERFD_PID 2>/dev/null || true' EXIT
 request() {  # request KIND ARGS...: one request; its reply goes to requests.txt
@@ -162,6 +167,9 @@ wait_poses() {  # wait_poses TOOL N SECONDS: until TOOL has published N more pos
   [[ $n -ge $2 ]] || fail "$1 published $n of $2 poses within $3 s (see $LOG/kerfd.log)"
 }
 request list-beams
+WEB_URL=$(grep -o 'serving the workshop screen on [^ ]*' "$LOG/kerfd.log" | awk '{print $NF}' | tail -n 1)
+[[ -n $WEB_URL ]] || fail "kerfd did not start the web view (see $LOG/kerfd.log)"
+echo "  web view: $WEB_URL  (3D ${WEB_URL}3d, AR ${WEB_URL}ar/drill ${WEB_URL}ar/saw, status ${WEB_URL}status)"
 # The cameras decode their clips into memory first (preload): wait for the
 # mapping camera to stream, then map one full sweep (180 frames; the mapping
 # camera plays at 15 fps: the mapping worker detects every frame on one
@@ -180,6 +188,10 @@ MONITOR_PID=$!
   fail "kerf watch (see $LOG/watch.log, $LOG/kerfd.log)"
 wait $MONITOR_PID || fail "kerf-monitor (see $LOG/monitor.log)"
 tail -n 1 "$LOG/monitor.log" | sed 's/^/  /'
+# The workshop screen as a person sees it: headless Chromium on the web view.
+/usr/bin/python3 "$HERE/tools/demo/web_screenshots.py" "$WEB_URL" "$OUT" drill saw >"$LOG/web.log" 2>&1 ||
+  fail "web view screenshots (see $LOG/web.log, $LOG/kerfd.log)"
+sed 's/^/  /' "$LOG/web.log"
 kill -TERM $KERFD_PID 2>/dev/null || true
 wait $KERFD_PID || fail "kerfd did not shut down cleanly (see $LOG/kerfd.log)"
 trap - EXIT
@@ -265,4 +277,7 @@ print(f"               monitor (kerf-monitor: beam contours + tool cameras, 3D v
 print(f"               live poses {out}/watch.txt, logs {out}/logs")
 sys.exit(0 if ok else 1)
 PY
+echo "web view     : $WEB_URL (3d, ar/drill, ar/saw, status; served while kerfd ran); headless Chromium"
+echo "               screenshots $OUT/web-3d.png, $OUT/web-ar-drill.png, $OUT/web-ar-saw.png"
+sed 's/^/               /' "$LOG/web.log"
 step "done in $(($(date +%s) - T0)) s"
