@@ -451,7 +451,6 @@ class ClientImpl final : public Client {
         o.frames_published = t.frames_published;
         o.frames_dropped = t.frames_dropped;
         o.camera_reopens = t.camera_reopens;
-        o.frames_bad = t.frames_bad;
         st.tools.push_back(std::move(o));
       }
       std::lock_guard<std::mutex> lock(data_mutex_);

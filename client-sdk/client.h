@@ -87,7 +87,6 @@ struct ToolStatus {
   uint64_t frames_published = 0;
   uint64_t frames_dropped = 0;
   uint32_t camera_reopens = 0;
-  uint64_t frames_bad = 0;  // frames that did not decode, skipped
 };
 
 struct ServerStatus {

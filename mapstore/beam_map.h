@@ -64,4 +64,9 @@ struct BeamMap {
 // order above.
 std::array<Eigen::Vector3d, 4> MarkerCorners(const Rigid3d& T_beam_marker, double size);
 
+// The inverse, for corners known without a pose (ground truth, other tools'
+// maps): x along the top and bottom edges, y up the sides, z out of the
+// face, origin at the centre.
+Rigid3d MarkerPoseFromCorners(const std::array<Eigen::Vector3d, 4>& corners);
+
 }  // namespace kerf

@@ -220,7 +220,6 @@ Status ServiceDds::PublishStatus(const ServerStatusOut& st) {
     o.frames_published = t.frames_published;
     o.frames_dropped = t.frames_dropped;
     o.camera_reopens = t.camera_reopens;
-    o.frames_bad = t.frames_bad;
   }
   kerf_ServerStatus s{};
   s.server_id = Str(st.server_id);

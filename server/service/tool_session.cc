@@ -89,7 +89,8 @@ void ToolSession::CaptureLoop() {
       {
         std::lock_guard<std::mutex> lock(mutex_);
         ++bad_frames_;
-        camera_message_ = "skipped a bad frame: " + message;
+        camera_message_ =
+            "skipped " + std::to_string(bad_frames_) + " bad frames, the last: " + message;
       }
       log_(4, "tool " + options_.tool_id + ": skipped a bad frame: " + message);
       continue;

@@ -168,6 +168,7 @@ TEST(SyntheticBeams, KerfMapInputGivesTheSameMesh) {
     MapMarker m;
     m.id = t.id;
     m.corners = t.corners;
+    m.T_beam_marker = MarkerPoseFromCorners(t.corners);  // a map's two copies agree
     map.markers.push_back(m);
   }
   const auto path = ::kerf::testing::TempDir() / "notch.kmap";

@@ -4,7 +4,8 @@
 // tool (uncaught cv::Exception), and a zero-byte frame restarted its tool
 // from frame 0 (the frames after it were never played). Now kerfd keeps
 // serving, the other tool is untouched, and the tool with the bad files
-// counts them (status frames_bad), names them, and plays every good frame
+// counts them (in its camera_message and log; ToolStatus on the wire is
+// protocol 2's, unchanged), names them, and plays every good frame
 // of each pass.
 #include <gtest/gtest.h>
 
@@ -35,6 +36,15 @@ void WriteFrames(const fs::path& dir) {
     std::snprintf(name, sizeof(name), "frame%02d.png", i);
     ASSERT_TRUE(cv::imwrite((dir / name).string(), cv::Mat(48, 64, CV_8UC1, cv::Scalar(20 * i))));
   }
+}
+
+// Bad frames kerfd skipped for `tool`, from its log (one line each).
+uint64_t BadFramesLogged(const std::string& log, const std::string& tool) {
+  std::ifstream in(log);
+  const std::string mark = "tool " + tool + ": skipped a bad frame: ";
+  uint64_t n = 0;
+  for (std::string line; std::getline(in, line);) n += line.find(mark) != std::string::npos;
+  return n;
 }
 
 std::optional<ToolStatus> Tool(Client& client, const std::string& id) {
@@ -89,14 +99,10 @@ TEST(KerfdBadFramesTest, CraftedPngAndEmptyFrameInOneToolsFolder) {
 
   // The folder is listed again at its next pass; from then on every pass has
   // two bad frames, each counted.
-  ASSERT_TRUE(testing::WaitUntil(
-      [&] {
-        auto d = Tool(*client, "drill");
-        return d && d->frames_bad >= 6;
-      },
-      30.0))
+  ASSERT_TRUE(testing::WaitUntil([&] { return BadFramesLogged(log, "drill") >= 6; }, 30.0))
       << "drill: " << (Tool(*client, "drill") ? Tool(*client, "drill")->camera_message : "?");
   const ToolStatus before = *Tool(*client, "drill");
+  const uint64_t bad_before = BadFramesLogged(log, "drill");
   const ToolStatus saw_before = *Tool(*client, "saw");
   ASSERT_TRUE(testing::WaitUntil(
       [&] {
@@ -112,13 +118,15 @@ TEST(KerfdBadFramesTest, CraftedPngAndEmptyFrameInOneToolsFolder) {
   const double per_pass = (after.frames_captured - before.frames_captured) / passes;
   EXPECT_GE(per_pass, kGoodFrames - 2.0) << after.frames_captured << " " << before.frames_captured;
   EXPECT_LE(per_pass, kGoodFrames + 2.0);
-  EXPECT_GE(after.frames_bad, before.frames_bad + 2 * static_cast<uint64_t>(passes) - 2);
+  EXPECT_GE(BadFramesLogged(log, "drill"), bad_before + 2 * static_cast<uint64_t>(passes) - 2);
+  EXPECT_NE(after.camera_message.find("bad frames, the last: "), std::string::npos)
+      << after.camera_message;
 
   // kerfd is alive, the other tool untouched (no bad frames, still serving).
   EXPECT_TRUE(kerfd.running());
   EXPECT_FALSE(kerfd.Wait(0.0).has_value());
   const ToolStatus saw = *Tool(*client, "saw");
-  EXPECT_EQ(saw.frames_bad, 0u);
+  EXPECT_EQ(BadFramesLogged(log, "saw"), 0u);
   EXPECT_GT(saw.frames_captured, saw_before.frames_captured);
   EXPECT_EQ(saw.camera_message.find("bad frame"), std::string::npos);
 

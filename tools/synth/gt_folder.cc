@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
+#include "mapstore/beam_map.h"
 #include "server/core/calibration_io.h"
 
 namespace kerf::synth {
@@ -104,15 +105,7 @@ Status ReadCornersJsonl(const std::string& path, GtFolder* folder) {
 }  // namespace
 
 Rigid3d MarkerPoseFromCorners(const std::array<Eigen::Vector3d, 4>& c) {
-  const Eigen::Vector3d x = ((c[1] - c[0]) + (c[2] - c[3])).normalized();
-  Eigen::Vector3d y = ((c[0] - c[3]) + (c[1] - c[2]));
-  y = (y - y.dot(x) * x).normalized();
-  Rigid3d T = Rigid3d::Identity();
-  T.linear().col(0) = x;
-  T.linear().col(1) = y;
-  T.linear().col(2) = x.cross(y);
-  T.translation() = 0.25 * (c[0] + c[1] + c[2] + c[3]);
-  return T;
+  return kerf::MarkerPoseFromCorners(c);
 }
 
 std::string GtFolder::FramePath(int64_t frame) const {
