@@ -52,6 +52,7 @@ BeamInfo ToInfo(const kerf_BeamInfo& s) {
 
 struct Pending {
   int32_t kind = 0;
+  uint32_t flags = 0;
   std::string tool_id;
   std::string beam_id;
   Steady::time_point deadline;
@@ -218,20 +219,27 @@ class ClientImpl final : public Client {
                                           double timeout_s) override {
     return SendRaw(kerf_REQUEST_START_MAPPING, tool_id, beam_id, timeout_s);
   }
-  std::future<RequestResult> FinishMapping(const std::string& tool_id, double timeout_s) override {
-    return SendRaw(kerf_REQUEST_FINISH_MAPPING, tool_id, "",
-                   timeout_s < 0 ? options_.finish_mapping_timeout_s : timeout_s);
+  std::future<RequestResult> FinishMapping(const std::string& tool_id, double timeout_s,
+                                           bool replace_current) override {
+    return Send(kerf_REQUEST_FINISH_MAPPING, tool_id, "",
+                timeout_s < 0 ? options_.finish_mapping_timeout_s : timeout_s,
+                replace_current ? kerf_REQUEST_FLAG_REPLACE_CURRENT : 0u);
   }
   std::future<RequestResult> GetMesh(const std::string& beam_id, double timeout_s) override {
     return SendRaw(kerf_REQUEST_GET_MESH, "", beam_id, timeout_s);
   }
   std::future<RequestResult> SendRaw(int32_t kind, const std::string& tool_id,
                                      const std::string& beam_id, double timeout_s) override {
+    return Send(kind, tool_id, beam_id, timeout_s, 0);
+  }
+  std::future<RequestResult> Send(int32_t kind, const std::string& tool_id,
+                                  const std::string& beam_id, double timeout_s, uint32_t flags) {
     if (timeout_s < 0) timeout_s = options_.request_timeout_s;
     std::lock_guard<std::mutex> lock(mutex_);
     const uint64_t id = ++next_request_;
     Pending& p = pending_[id];
     p.kind = kind;
+    p.flags = flags;
     p.tool_id = tool_id;
     p.beam_id = beam_id;
     p.deadline = Steady::now() + std::chrono::duration_cast<Steady::duration>(
@@ -292,6 +300,7 @@ class ClientImpl final : public Client {
           s.kind = p.kind;
           s.tool_id = const_cast<char*>(p.tool_id.c_str());
           s.beam_id = const_cast<char*>(p.beam_id.c_str());
+          s.flags = p.flags;
           const dds_return_t rc = dds_write(request_writer_, &s);
           if (rc >= 0) p.sent = true;
         }
@@ -451,8 +460,19 @@ class ClientImpl final : public Client {
         o.frames_published = t.frames_published;
         o.frames_dropped = t.frames_dropped;
         o.camera_reopens = t.camera_reopens;
+        o.fps_target = t.fps_target;
+        o.process_ms_p50 = t.process_ms_p50;
+        o.process_ms_p99 = t.process_ms_p99;
+        o.cpu_ms_per_frame = t.cpu_ms_per_frame;
+        o.overloaded = t.overloaded;
+        o.load_message = S(t.load_message);
         st.tools.push_back(std::move(o));
       }
+      st.cpu_cores_needed = s->cpu_cores_needed;
+      st.cpu_cores = s->cpu_cores;
+      st.load_average = s->load_average;
+      st.overloaded = s->overloaded;
+      st.load_message = S(s->load_message);
       std::lock_guard<std::mutex> lock(data_mutex_);
       status_ = std::move(st);
     });
@@ -469,6 +489,13 @@ class ClientImpl final : public Client {
       r.beam_id = S(s->beam_id);
       r.map_version = s->map_version;
       r.mesh_error = S(s->mesh_error);
+      r.made_current = s->made_current;
+      r.current_version = s->current_version;
+      r.current_reason = S(s->current_reason);
+      r.quality = {s->quality.tags, s->quality.residual_rms_px, s->quality.reconstructed};
+      r.previous_quality = {s->previous_quality.tags, s->previous_quality.residual_rms_px,
+                            s->previous_quality.reconstructed};
+      r.coverage = s->coverage;
       for (uint32_t i = 0; i < s->beams._length; ++i)
         r.beams.push_back(ToInfo(s->beams._buffer[i]));
       std::lock_guard<std::mutex> lock(mutex_);
@@ -525,6 +552,20 @@ const char* ToString(TrackingState state) {
       return "relocalizing";
     case TrackingState::kMapping:
       return "mapping";
+  }
+  return "unknown";
+}
+
+const char* CameraStateName(int32_t camera_state) {
+  switch (camera_state) {
+    case kerf_CAMERA_OK:
+      return "ok";
+    case kerf_CAMERA_OPENING:
+      return "opening";
+    case kerf_CAMERA_FAULT:
+      return "fault";
+    case kerf_CAMERA_ENDED:
+      return "ended";
   }
   return "unknown";
 }

@@ -87,7 +87,17 @@ struct ToolStatus {
   uint64_t frames_published = 0;
   uint64_t frames_dropped = 0;
   uint32_t camera_reopens = 0;
+  // Per-frame costs and whether the tool keeps up (docs/protocol.md, "Under load").
+  double fps_target = 0.0;  // configured rate (0: the source's own)
+  double process_ms_p50 = 0.0;
+  double process_ms_p99 = 0.0;
+  double cpu_ms_per_frame = 0.0;
+  bool overloaded = false;
+  std::string load_message;  // why ("" when it keeps up)
 };
+
+// "ok", "opening", "fault", "ended" (kerf.idl CAMERA_*).
+const char* CameraStateName(int32_t camera_state);
 
 struct ServerStatus {
   std::string server_id;
@@ -96,6 +106,11 @@ struct ServerStatus {
   uint32_t num_beams = 0;
   bool mapping_busy = false;
   std::vector<ToolStatus> tools;
+  double cpu_cores_needed = 0.0;  // by the tools at their configured rates
+  uint32_t cpu_cores = 0;
+  double load_average = 0.0;
+  bool overloaded = false;
+  std::string load_message;  // "" when every tool keeps up
 };
 
 // The outcome of a request. `code` is kerf.idl's REPLY_* (0 ok) or
@@ -112,6 +127,21 @@ struct RequestResult {
   // FinishMapping: the map was stored (ok) but its mesh could not be
   // reconstructed, and why; "" when the new version has a mesh.
   std::string mesh_error;
+  // FinishMapping: whether the stored version (map_version) became the
+  // beam's current one; if not, a better version stayed current. Which
+  // version is current now, why (with the numbers), and the measures the
+  // server compared (docs/formats.md, "Which version is current").
+  bool made_current = false;
+  uint32_t current_version = 0;
+  std::string current_reason;
+  struct Quality {
+    uint32_t tags = 0;
+    double residual_rms_px = -1.0;  // < 0: not measured
+    bool reconstructed = false;     // has a mesh
+  };
+  Quality quality;           // of the stored version
+  Quality previous_quality;  // of the version current before (tags 0: a new beam)
+  double coverage = 0.0;     // fraction of the previous current's tag ids in the new map
 };
 // "ok", "malformed", "unknown_tool", "unknown_beam", "busy", "failed",
 // "not_available", "timeout", "no_server".
@@ -174,8 +204,12 @@ class Client {
   virtual std::future<RequestResult> StartMapping(const std::string& tool_id,
                                                   const std::string& beam_id,
                                                   double timeout_s = -1) = 0;
+  // The new version becomes current only when it is at least as good as the
+  // current one, unless `replace_current` (RequestResult::made_current says
+  // which happened).
   virtual std::future<RequestResult> FinishMapping(const std::string& tool_id,
-                                                   double timeout_s = -1) = 0;
+                                                   double timeout_s = -1,
+                                                   bool replace_current = false) = 0;
   // Resolves when the beam's mesh at the replied version is in the cache.
   virtual std::future<RequestResult> GetMesh(const std::string& beam_id, double timeout_s = -1) = 0;
   // Any request kind (for tools and tests: malformed requests included).

@@ -29,7 +29,7 @@ namespace fs = std::filesystem;
 
 Status StoreOptions::Check() const {
   if (busy_timeout_ms < 0) return Status::Error("busy_timeout_ms must be >= 0");
-  return Status::Ok();
+  return current_policy.Check().WithContext("current_policy");
 }
 
 MapStore::MapStore(std::string root, StoreOptions options, std::unique_ptr<Catalog> catalog)
@@ -183,23 +183,45 @@ Status MapStore::AddVersion(const std::string& beam_id, const AddVersionRequest&
                          map.family + " ids are owned by other beams: " + list);
   }
 
+  // Which version will be current: decided before anything is written, from
+  // the current version's catalogue row, tag ids and meta.json.
+  VersionQuality quality;
+  quality.tags = static_cast<int>(map.markers.size());
+  quality.reconstructed = !mesh_bytes.empty() || request.mesh.has_value();
+  quality.residual_rms_px = request.residual_rms_px;
+  const int previous_current = row ? row->current_version : 0;
+  VersionQuality previous_quality;
+  std::vector<int> previous_ids;
+  if (previous_current > 0) {
+    KERF_RETURN_IF_ERROR(CurrentQuality(beam_id, previous_current, &previous_quality, &previous_ids)
+                             .WithContext(context));
+  }
+  const CurrentDecision decision =
+      DecideCurrent(request.current, options_.current_policy, version, quality, ids,
+                    previous_current, previous_quality, previous_ids);
+
   std::error_code ec;
   if (!row && fs::exists(BeamDir(beam_id), ec)) {
     // A folder without a catalogue row (an rm or a first add that crashed, a
     // lost catalogue): kept in the trash, never overwritten.
-    std::string trash;
-    KERF_RETURN_IF_ERROR(NewScratchDir("trash", beam_id, &trash));
-    fs::remove(trash, ec);
+    std::string trash = UnfinishedRemoval(beam_id);  // finish an interrupted rm
+    if (trash.empty()) KERF_RETURN_IF_ERROR(NewScratchDir("trash", beam_id, &trash));
+    fs::remove_all(trash, ec);
     KERF_RETURN_IF_ERROR(internal::RenameDurably(BeamDir(beam_id), trash).WithContext(context));
+    fs::remove(trash + internal::kRemovingSuffix, ec);
   }
-  // Under the beam lock, a folder for an uncommitted version number can only
-  // be an orphan of a crashed add.
+  // Under the beam lock no other writer of the beam is in flight: staging
+  // folders, uncommitted version folders and rm reservations of the beam
+  // were left by writers that died, and go now.
+  std::vector<int> committed;
+  if (row) {
+    std::vector<VersionInfo> versions;
+    KERF_RETURN_IF_ERROR(catalog_->ListVersions(beam_id, &versions));
+    for (const VersionInfo& v : versions) committed.push_back(v.version);
+  }
+  std::vector<std::string> removed;
+  KERF_RETURN_IF_ERROR(RemoveLeftovers(beam_id, committed, &removed).WithContext(context));
   const std::string target = VersionDir(beam_id, version);
-  if (fs::exists(target, ec)) {
-    fs::remove_all(target, ec);
-    if (ec)
-      return Status::Error(context + ": cannot remove orphan " + target + ": " + ec.message());
-  }
 
   std::string stage;
   KERF_RETURN_IF_ERROR(NewScratchDir("staging", beam_id, &stage));
@@ -222,6 +244,7 @@ Status MapStore::AddVersion(const std::string& beam_id, const AddVersionRequest&
   info.num_keyframes = static_cast<int>(map.keyframes.size());
   info.has_mesh = !mesh_bytes.empty() || request.mesh.has_value();
   info.has_report = !request.report_json.empty();
+  info.residual_rms_px = request.residual_rms_px >= 0.0 ? request.residual_rms_px : -1.0;
 
   Status status = WriteFileDurable(staged(kMapFileName), map_bytes);
   FaultPoint("add:map_staged");
@@ -261,7 +284,7 @@ Status MapStore::AddVersion(const std::string& beam_id, const AddVersionRequest&
     CatalogTransaction txn(catalog_.get());
     status = txn.Begin();
     BeamRow new_row = row.value_or(BeamRow{beam_id, 0, 1, now, now});
-    if (!row || request.make_current) new_row.current_version = version;
+    if (!row || decision.make_current) new_row.current_version = version;
     new_row.next_version = version + 1;
     new_row.updated_unix = now;
     if (status.ok()) status = catalog_->PutBeam(new_row);
@@ -281,6 +304,37 @@ Status MapStore::AddVersion(const std::string& beam_id, const AddVersionRequest&
   }
   FaultPoint("add:committed");
   result->version = version;
+  result->made_current = !row || decision.make_current;
+  result->previous_current = previous_current;
+  result->current_version = result->made_current ? version : previous_current;
+  result->current_reason = decision.reason;
+  result->coverage = decision.coverage;
+  result->quality = quality;
+  result->previous_quality = previous_quality;
+  return Status::Ok();
+}
+
+Status MapStore::CurrentQuality(const std::string& beam_id, int version, VersionQuality* quality,
+                                std::vector<int>* tag_ids) const {
+  std::vector<VersionInfo> versions;
+  KERF_RETURN_IF_ERROR(catalog_->ListVersions(beam_id, &versions));
+  auto it = std::find_if(versions.begin(), versions.end(),
+                         [&](const VersionInfo& v) { return v.version == version; });
+  if (it == versions.end()) {
+    return Status::Error("the current version " + std::to_string(version) + " has no row");
+  }
+  quality->tags = it->num_markers;
+  quality->reconstructed = it->has_mesh;
+  KERF_RETURN_IF_ERROR(catalog_->TagIds(beam_id, version, tag_ids));
+  std::sort(tag_ids->begin(), tag_ids->end());
+  // The residual is in meta.json only; a version without one (older stores,
+  // imports) is compared on the other measures.
+  std::string json;
+  VersionMeta meta;
+  const std::string meta_path = (fs::path(VersionDir(beam_id, version)) / kMetaFileName).string();
+  if (ReadFileToString(meta_path, &json).ok() && VersionMetaFromJson(json, meta_path, &meta).ok()) {
+    quality->residual_rms_px = meta.info.residual_rms_px;
+  }
   return Status::Ok();
 }
 

@@ -34,6 +34,7 @@
 
 #include "mapstore/beam_map.h"
 #include "mapstore/store/store_types.h"
+#include "mapstore/store/version_quality.h"
 #include "server/core/status.h"
 #include "server/core/triangle_mesh.h"
 
@@ -48,6 +49,8 @@ struct StoreOptions {
   int busy_timeout_ms = 30000;
   // Create the store folder and catalogue when missing (false: error instead).
   bool create = true;
+  // When a new version becomes current (version_quality.h).
+  CurrentPolicyOptions current_policy;
 
   Status Check() const;
 };
@@ -65,19 +68,38 @@ struct AddVersionRequest {
   std::string tool;                  // metadata: who made the map ("kerf map", "kerfd", ...)
   std::string camera;                // metadata: camera / calibration name
   std::string note;                  // metadata: free text
-  bool make_current = true;          // false: stored as history, current stays
-  bool export_tslam = true;          // also write markers_tslam.yml (TSLAM units of tag side)
+  // Whether the new version becomes current: by default only when it is at
+  // least as good as the current one (version_quality.h); kReplace always,
+  // kKeep never. The first version of a beam is always current.
+  CurrentPolicy current = CurrentPolicy::kIfNotWorse;
+  // The map's corner reprojection RMS after its global BA (CheckMapResiduals
+  // in server/slam/map_quality.h), pixels; < 0: not measured. Recorded in
+  // meta.json and compared by the current-version policy.
+  double residual_rms_px = -1.0;
+  bool export_tslam = true;  // also write markers_tslam.yml (TSLAM units of tag side)
   ConflictPolicy conflicts = ConflictPolicy::kWarn;
 };
 
 struct AddVersionResult {
   int version = 0;
   std::vector<TagConflict> conflicts;  // ids other beams' current versions also own
+  // Which version is current after the add, and why (with the numbers).
+  bool made_current = false;
+  int current_version = 0;
+  int previous_current = 0;  // 0: the beam was new
+  std::string current_reason;
+  double coverage = 1.0;            // of the previous current's tag ids in the new map
+  VersionQuality quality;           // of the new version
+  VersionQuality previous_quality;  // of the previous current version
 };
 
 struct CheckReport {
   std::vector<std::string> problems;  // what is wrong (kept or repaired)
-  std::vector<std::string> repairs;   // what Check(repair=true) did
+  // What an interrupted writer (a killed add, rm or gc) left behind: never
+  // read, removed by the next add of the beam or by Check(repair=true). Not
+  // problems: the store is consistent with them.
+  std::vector<std::string> leftovers;
+  std::vector<std::string> repairs;  // what Check(repair=true) did
   int versions_checked = 0;
   bool ok() const { return problems.empty(); }
 };
@@ -123,9 +145,10 @@ class MapStore {
   Status Conflicts(std::vector<TagConflict>* conflicts) const;
 
   // fsck: catalogue integrity, every version's files (checksums from
-  // meta.json, the map decodes), orphan folders, stale staging folders.
-  // With `repair`: orphans and stale staging removed, broken versions moved
-  // to trash (current falls back to the newest intact version).
+  // meta.json, the map decodes) are problems; uncommitted version folders,
+  // stale staging folders and the folder of an unfinished rm are leftovers.
+  // With `repair`: leftovers removed (an unfinished rm finished), broken
+  // versions moved to trash (current falls back to the newest intact version).
   Status Check(bool repair, CheckReport* report);
   // Recovery after a lost or damaged catalogue (delete catalog.sqlite*, open,
   // rebuild): every beam folder the catalogue does not know is registered
@@ -162,6 +185,16 @@ class MapStore {
   Status NewScratchDir(const std::string& area, const std::string& beam_id,
                        std::string* path) const;
   Status CheckBeamFolder(const std::string& beam_id, bool repair, CheckReport* report);
+  // Under the beam's lock: removes what interrupted writers of the beam left
+  // (stale staging folders, uncommitted version folders); `committed` is the
+  // catalogue's versions. Their paths go to *removed.
+  Status RemoveLeftovers(const std::string& beam_id, const std::vector<int>& committed,
+                         std::vector<std::string>* removed);
+  // The trash folder an unfinished rm of the beam reserved ("" when none).
+  std::string UnfinishedRemoval(const std::string& beam_id) const;
+  // The measures of a committed version (catalogue row, tag ids, meta.json).
+  Status CurrentQuality(const std::string& beam_id, int version, VersionQuality* quality,
+                        std::vector<int>* tag_ids) const;
 
   std::string root_;
   StoreOptions options_;

@@ -12,6 +12,10 @@
 
 namespace kerf::internal {
 
+// rm reserves its trash folder <name> and marks it with an empty folder
+// "<name>.removing" before it commits (store_maintenance.cc).
+inline constexpr char kRemovingSuffix[] = ".removing";
+
 int64_t NowUnix();
 Status DigestFile(const std::string& path, FileDigest* digest);
 // rename(2), then fsync of both parent folders.

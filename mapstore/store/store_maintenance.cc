@@ -1,5 +1,6 @@
 // MapStore::Check (fsck), Gc and RemoveBeam.
 #include <algorithm>
+#include <cstring>
 #include <filesystem>
 #include <map>
 #include <mutex>
@@ -58,63 +59,170 @@ Status VerifyVersionFolder(const std::string& dir, const VersionInfo& info) {
 
 }  // namespace
 
+namespace {
+
+// rm's mark (store_internal.h): a folder left by a killed rm is told from a
+// killed first add.
+using internal::kRemovingSuffix;
+
+bool IsStagingOf(const std::string& name, const std::string& beam_id) {
+  return name.substr(0, name.find('+')) == beam_id;
+}
+
+}  // namespace
+
+std::string MapStore::UnfinishedRemoval(const std::string& beam_id) const {
+  std::error_code ec;
+  const std::string suffix = kRemovingSuffix;
+  for (const auto& entry : fs::directory_iterator(fs::path(root_) / "trash", ec)) {
+    const std::string name = entry.path().filename().string();
+    if (!IsStagingOf(name, beam_id) || name.size() <= suffix.size() ||
+        name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0) {
+      continue;
+    }
+    const std::string path = entry.path().string();
+    return path.substr(0, path.size() - suffix.size());
+  }
+  return "";
+}
+
+Status MapStore::RemoveLeftovers(const std::string& beam_id, const std::vector<int>& committed,
+                                 std::vector<std::string>* removed) {
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(fs::path(root_) / "staging", ec)) {
+    if (!IsStagingOf(entry.path().filename().string(), beam_id)) continue;
+    fs::remove_all(entry.path(), ec);
+    if (ec) return Status::Error(entry.path().string() + ": cannot remove: " + ec.message());
+    removed->push_back(entry.path().string());
+  }
+  // An rm that did not commit: the beam is intact, its reservation is not needed.
+  for (std::string reserved = UnfinishedRemoval(beam_id); !reserved.empty();
+       reserved = UnfinishedRemoval(beam_id)) {
+    fs::remove(reserved, ec);  // empty: the rm never moved anything into it
+    fs::remove(reserved + kRemovingSuffix, ec);
+    if (ec) return Status::Error(reserved + kRemovingSuffix + ": cannot remove: " + ec.message());
+    removed->push_back(reserved + kRemovingSuffix);
+  }
+  const fs::path beam_dir = BeamDir(beam_id);
+  if (!fs::is_directory(beam_dir, ec)) return Status::Ok();
+  bool any = false;
+  for (const auto& entry : fs::directory_iterator(beam_dir, ec)) {
+    const int version = ParseVersionDirName(entry.path().filename().string());
+    if (version == 0 || std::count(committed.begin(), committed.end(), version)) continue;
+    fs::remove_all(entry.path(), ec);
+    if (ec) return Status::Error(entry.path().string() + ": cannot remove: " + ec.message());
+    removed->push_back(entry.path().string());
+    any = true;
+  }
+  return any ? FsyncDirectory(beam_dir.string()) : Status::Ok();
+}
+
 Status MapStore::CheckBeamFolder(const std::string& beam_id, bool repair, CheckReport* report) {
-  // Under the beam's lock no add is in flight, so what the catalogue does not
-  // list is an orphan, not a version about to be committed.
+  // Under the beam's lock no writer of the beam is in flight, so what the
+  // catalogue does not list was left by one that died, not one about to
+  // commit.
   std::unique_ptr<BeamLock> lock;
   KERF_RETURN_IF_ERROR(BeamLock::Acquire(LockPath(beam_id), &lock));
   std::optional<BeamRow> row;
   KERF_RETURN_IF_ERROR(catalog_->GetBeam(beam_id, &row));
   std::vector<VersionInfo> versions;
   KERF_RETURN_IF_ERROR(catalog_->ListVersions(beam_id, &versions));
-  std::set<int> committed;
-  for (const VersionInfo& v : versions) committed.insert(v.version);
+  std::vector<int> committed;
+  for (const VersionInfo& v : versions) committed.push_back(v.version);
   std::error_code ec;
 
-  // Stale staging folders of this beam (their writer died).
   for (const auto& entry : fs::directory_iterator(fs::path(root_) / "staging", ec)) {
-    const std::string name = entry.path().filename().string();
-    if (name.substr(0, name.find('+')) != beam_id) continue;
-    report->problems.push_back("stale staging folder " + entry.path().string());
-    if (repair) {
-      fs::remove_all(entry.path(), ec);
-      report->repairs.push_back("removed " + entry.path().string());
-    }
+    if (!IsStagingOf(entry.path().filename().string(), beam_id)) continue;
+    report->leftovers.push_back("stale staging folder " + entry.path().string() +
+                                " (an add or import that did not finish)");
   }
-
+  const std::string removal = UnfinishedRemoval(beam_id);
   const fs::path beam_dir = BeamDir(beam_id);
-  if (!fs::is_directory(beam_dir, ec)) return Status::Ok();
-  std::vector<fs::path> orphans;
-  for (const auto& entry : fs::directory_iterator(beam_dir, ec)) {
-    const int version = ParseVersionDirName(entry.path().filename().string());
-    if (version == 0) {
-      report->problems.push_back("unexpected entry " + entry.path().string());
-      continue;
-    }
-    if (!committed.count(version)) orphans.push_back(entry.path());
-  }
-  std::sort(orphans.begin(), orphans.end());
-  for (const fs::path& orphan : orphans) {
-    report->problems.push_back("orphan version folder " + orphan.string() +
-                               " (not in the catalogue: an add that did not commit)");
-  }
-  if (!repair) return Status::Ok();
+  const bool has_folder = fs::is_directory(beam_dir, ec);
+
   if (!row) {
-    // No catalogue row at all: keep the folder in the trash rather than delete
-    // it (a crash between rm's commit and its move leaves exactly this).
-    std::string trash;
-    KERF_RETURN_IF_ERROR(NewScratchDir("trash", beam_id, &trash));
-    fs::remove(trash, ec);
-    KERF_RETURN_IF_ERROR(internal::RenameDurably(beam_dir.string(), trash));
-    report->repairs.push_back("moved uncatalogued " + beam_dir.string() + " to " + trash);
+    if (!removal.empty() && has_folder) {
+      // rm committed (the beam is gone from the catalogue) and died before
+      // moving the folder: finishing it moves the folder to the trash.
+      report->leftovers.push_back(
+          "beam folder " + beam_dir.string() + ": an rm of '" + beam_id +
+          "' that did not finish (the beam is removed from the catalogue; its folder was not yet "
+          "moved to the trash)");
+      if (repair) {
+        fs::remove(removal, ec);  // the empty reservation: renamed onto
+        KERF_RETURN_IF_ERROR(internal::RenameDurably(beam_dir.string(), removal));
+        fs::remove_all(removal + kRemovingSuffix, ec);
+        report->repairs.push_back("finished the rm of '" + beam_id + "': moved " +
+                                  beam_dir.string() + " to " + removal);
+      }
+      return Status::Ok();
+    }
+    if (!removal.empty()) {
+      report->leftovers.push_back("trash reservation " + removal + kRemovingSuffix +
+                                  " of an rm of '" + beam_id + "' that finished");
+      if (repair) {
+        fs::remove_all(removal + kRemovingSuffix, ec);
+        report->repairs.push_back("removed " + removal + kRemovingSuffix);
+      }
+    }
+    if (!has_folder) return Status::Ok();
+    std::vector<int> found;
+    for (const auto& entry : fs::directory_iterator(beam_dir, ec)) {
+      found.push_back(ParseVersionDirName(entry.path().filename().string()));
+    }
+    // A killed first add leaves exactly its version 1; anything else in an
+    // uncatalogued folder is a catalogue that lost the beam.
+    const bool first_add = found == std::vector<int>{1};
+    const std::string what = "beam folder " + beam_dir.string() + " is not in the catalogue";
+    if (first_add) {
+      report->leftovers.push_back(what + ": the first add of '" + beam_id +
+                                  "' that did not commit");
+    } else {
+      report->problems.push_back(what + " (" + std::to_string(found.size()) +
+                                 " entries: a lost or replaced catalogue? `kerf maps check "
+                                 "--rebuild` registers it again)");
+    }
+    if (repair) {
+      // Kept in the trash rather than deleted.
+      std::string trash;
+      KERF_RETURN_IF_ERROR(NewScratchDir("trash", beam_id, &trash));
+      fs::remove(trash, ec);
+      KERF_RETURN_IF_ERROR(internal::RenameDurably(beam_dir.string(), trash));
+      report->repairs.push_back("moved uncatalogued " + beam_dir.string() + " to " + trash);
+    }
     return Status::Ok();
   }
-  for (const fs::path& orphan : orphans) {
-    fs::remove_all(orphan, ec);
-    if (ec) return Status::Error(orphan.string() + ": cannot remove: " + ec.message());
-    report->repairs.push_back("removed orphan " + orphan.string());
+
+  if (!removal.empty()) {
+    report->leftovers.push_back("trash reservation " + removal + kRemovingSuffix +
+                                " of an rm of '" + beam_id +
+                                "' that did not commit (the beam is intact)");
   }
-  return FsyncDirectory(beam_dir.string());
+  if (has_folder) {
+    std::vector<fs::path> orphans;
+    for (const auto& entry : fs::directory_iterator(beam_dir, ec)) {
+      const int version = ParseVersionDirName(entry.path().filename().string());
+      if (version == 0) {
+        report->problems.push_back("unexpected entry " + entry.path().string());
+        continue;
+      }
+      if (!std::count(committed.begin(), committed.end(), version)) orphans.push_back(entry.path());
+    }
+    std::sort(orphans.begin(), orphans.end());
+    for (const fs::path& orphan : orphans) {
+      const int version = ParseVersionDirName(orphan.filename().string());
+      report->leftovers.push_back(
+          "uncommitted version folder " + orphan.string() +
+          (version >= row->next_version
+               ? " (an add that did not commit)"
+               : " (a version gc or check --repair removed from the catalogue, not yet deleted)"));
+    }
+  }
+  if (!repair) return Status::Ok();
+  std::vector<std::string> removed;
+  KERF_RETURN_IF_ERROR(RemoveLeftovers(beam_id, committed, &removed));
+  for (const std::string& path : removed) report->repairs.push_back("removed " + path);
+  return Status::Ok();
 }
 
 Status MapStore::Check(bool repair, CheckReport* report) {
@@ -142,9 +250,14 @@ Status MapStore::Check(bool repair, CheckReport* report) {
   for (const auto& entry : fs::directory_iterator(fs::path(root_) / "beams", ec)) {
     beams.insert(entry.path().filename().string());
   }
-  for (const auto& entry : fs::directory_iterator(fs::path(root_) / "staging", ec)) {
-    const std::string name = entry.path().filename().string();
-    beams.insert(name.substr(0, name.find('+')));
+  for (const char* area : {"staging", "trash"}) {
+    for (const auto& entry : fs::directory_iterator(fs::path(root_) / area, ec)) {
+      const std::string name = entry.path().filename().string();
+      const bool removing = name.size() > std::strlen(kRemovingSuffix) &&
+                            name.compare(name.size() - std::strlen(kRemovingSuffix),
+                                         std::string::npos, kRemovingSuffix) == 0;
+      if (std::string(area) == "staging" || removing) beams.insert(name.substr(0, name.find('+')));
+    }
   }
   for (const std::string& beam : beams) {
     if (!ValidateBeamId(beam).ok()) {
@@ -210,6 +323,12 @@ Status MapStore::RebuildCatalogue(CheckReport* report) {
     std::optional<BeamRow> row;
     KERF_RETURN_IF_ERROR(catalog_->GetBeam(beam, &row));
     if (row) continue;  // known beams: Check() handles their folders
+    if (!UnfinishedRemoval(beam).empty()) {
+      report->problems.push_back("not restored: '" + beam +
+                                 "' was being removed (an rm that did not finish; check --repair "
+                                 "finishes it)");
+      continue;
+    }
     std::vector<std::pair<VersionInfo, std::vector<int>>> found;
     for (const auto& entry : fs::directory_iterator(BeamDir(beam), ec)) {
       const int version = ParseVersionDirName(entry.path().filename().string());
@@ -298,23 +417,34 @@ Status MapStore::RemoveBeam(const std::string& beam_id, std::string* trash_path)
   KERF_RETURN_IF_ERROR(ValidateBeamId(beam_id));
   std::unique_ptr<BeamLock> lock;
   KERF_RETURN_IF_ERROR(BeamLock::Acquire(LockPath(beam_id), &lock));
+  std::optional<BeamRow> row;
+  KERF_RETURN_IF_ERROR(catalog_->GetBeam(beam_id, &row));
+  if (!row) return Status::Error("beam '" + beam_id + "' is not in the store " + root_);
+  // The trash folder is reserved and marked before the commit: a crash
+  // between the commit and the move leaves a folder check can name as an
+  // unfinished rm (and finish), not mistake for an add that did not commit.
+  std::string trash;
+  KERF_RETURN_IF_ERROR(NewScratchDir("trash", beam_id, &trash));
+  const std::string marker = trash + kRemovingSuffix;
+  std::error_code ec;
+  if (!fs::create_directory(marker, ec) || ec) {
+    return Status::Error(marker + ": cannot create: " + ec.message());
+  }
+  KERF_RETURN_IF_ERROR(FsyncDirectory((fs::path(root_) / "trash").string()));
+  FaultPoint("rm:reserved");
   {
     CatalogTransaction txn(catalog_.get());
     KERF_RETURN_IF_ERROR(txn.Begin());
-    std::optional<BeamRow> row;
-    KERF_RETURN_IF_ERROR(catalog_->GetBeam(beam_id, &row));
-    if (!row) return Status::Error("beam '" + beam_id + "' is not in the store " + root_);
     KERF_RETURN_IF_ERROR(catalog_->DeleteBeam(beam_id));
     KERF_RETURN_IF_ERROR(txn.Commit());
   }
   FaultPoint("rm:committed");
-  std::string trash;
-  KERF_RETURN_IF_ERROR(NewScratchDir("trash", beam_id, &trash));
-  std::error_code ec;
   if (fs::exists(BeamDir(beam_id), ec)) {
     fs::remove(trash, ec);  // rename onto the reserved name
     KERF_RETURN_IF_ERROR(internal::RenameDurably(BeamDir(beam_id), trash));
   }
+  FaultPoint("rm:moved");
+  fs::remove(marker, ec);
   if (trash_path) *trash_path = trash;
   return Status::Ok();
 }

@@ -24,6 +24,9 @@ struct VersionInfo {
   int num_keyframes = 0;
   bool has_mesh = false;
   bool has_report = false;
+  // Corner reprojection RMS of the map after its global BA, pixels; < 0: not
+  // measured. In meta.json only (the catalogue has no column for it).
+  double residual_rms_px = -1.0;
 };
 
 struct BeamInfo {

@@ -27,6 +27,7 @@ std::string VersionMetaToJson(const VersionMeta& meta) {
   for (const auto& [name, digest] : meta.files) {
     files[name] = {{"bytes", digest.bytes}, {"crc32", digest.crc32}};
   }
+  if (meta.info.residual_rms_px >= 0.0) j["residual_rms_px"] = meta.info.residual_rms_px;
   j["files"] = files;
   return j.dump(2) + "\n";
 }
@@ -50,6 +51,7 @@ Status VersionMetaFromJson(const std::string& json, const std::string& source, V
     v.num_keyframes = j.value("num_keyframes", 0);
     v.has_mesh = j.value("has_mesh", false);
     v.has_report = j.value("has_report", false);
+    v.residual_rms_px = j.value("residual_rms_px", -1.0);
     for (const auto& [name, digest] : j.at("files").items()) {
       m.files[name] =
           FileDigest{digest.at("bytes").get<uint64_t>(), digest.at("crc32").get<uint32_t>()};

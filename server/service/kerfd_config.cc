@@ -73,7 +73,7 @@ Status ParseKerfdConfig(const std::string& text, const std::string& name,
   const std::string top = name + ": ";
   KERF_RETURN_IF_ERROR(CheckKeys(root,
                                  {"server_id", "log_level", "dds", "ros2", "store",
-                                  "status_period_s", "mapping_keypoints", "tools"},
+                                  "status_period_s", "mapping_keypoints", "scheduling", "tools"},
                                  top));
   KERF_RETURN_IF_ERROR(Get(root, "server_id", top, &c->server_id));
   KERF_RETURN_IF_ERROR(Get(root, "log_level", top, &c->log_level));
@@ -96,6 +96,26 @@ Status ParseKerfdConfig(const std::string& text, const std::string& name,
     KERF_RETURN_IF_ERROR(Get(dds, "config", where, &c->dds_config));
     if (c->domain < -1 || c->domain > 230) return Status::Error(where + "domain: must be 0..230");
     c->dds_config = Resolve(base_dir, c->dds_config);
+  }
+  if (const YAML::Node sched = root["scheduling"]) {
+    const std::string where = top + "scheduling.";
+    if (!sched.IsMap()) return Status::Error(top + "scheduling: expected a mapping");
+    KERF_RETURN_IF_ERROR(CheckKeys(sched, {"tool_nice", "mapping_nice", "mapping_queue"}, where));
+    KERF_RETURN_IF_ERROR(Get(sched, "tool_nice", where, &c->tool_nice));
+    KERF_RETURN_IF_ERROR(Get(sched, "mapping_nice", where, &c->mapping_nice));
+    KERF_RETURN_IF_ERROR(Get(sched, "mapping_queue", where, &c->mapping_queue));
+    for (const auto& [key, nice] : {std::pair<const char*, int>{"tool_nice", c->tool_nice},
+                                    {"mapping_nice", c->mapping_nice}}) {
+      if (nice < -20 || nice > 19) return Status::Error(where + key + ": must be -20..19");
+    }
+    if (c->mapping_nice < c->tool_nice) {
+      return Status::Error(where +
+                           "mapping_nice: must be >= tool_nice (mapping runs below the "
+                           "tools' pipelines)");
+    }
+    if (c->mapping_queue < 3 || c->mapping_queue > 4096) {
+      return Status::Error(where + "mapping_queue: must be 3..4096 frames");
+    }
   }
   const YAML::Node tools = root["tools"];
   if (!tools || !tools.IsSequence() || tools.size() == 0) {

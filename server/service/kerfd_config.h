@@ -38,6 +38,13 @@ struct KerfdConfig {
   std::string store;  // store folder ("" = empty in-memory store)
   double status_period_s = 1.0;
   bool mapping_keypoints = true;  // hybrid ORB keypoints in live mapping
+  // `scheduling:` (thread_priority.h): the tools' capture and processing
+  // threads first (a negative nice needs CAP_SYS_NICE or RLIMIT_NICE; refused,
+  // they stay at 0 and the log says so), mapping sessions and map finishing
+  // below them as SCHED_BATCH; frames waiting for a live mapping session.
+  int tool_nice = -5;
+  int mapping_nice = 5;
+  int mapping_queue = 64;
   std::vector<ToolConfig> tools;
 };
 

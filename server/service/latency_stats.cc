@@ -29,6 +29,9 @@ LatencyStats::Summary LatencyStats::Summarize() const {
   s.p50_s = Quantile(latencies_, 0.50);
   s.p99_s = Quantile(latencies_, 0.99);
   s.max_s = *std::max_element(latencies_.begin(), latencies_.end());
+  double sum = 0.0;
+  for (const double v : latencies_) sum += v;
+  s.mean_s = sum / static_cast<double>(s.count);
   return s;
 }
 

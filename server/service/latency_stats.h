@@ -23,6 +23,7 @@ class LatencyStats {
     double p50_s = 0.0;
     double p99_s = 0.0;
     double max_s = 0.0;
+    double mean_s = 0.0;
   };
   Summary Summarize() const;
 

@@ -1,9 +1,5 @@
 #include "server/service/pose_service.h"
 
-#include <sys/resource.h>
-#include <sys/syscall.h>
-#include <unistd.h>
-
 #include <chrono>
 
 #include "idl/wire.h"
@@ -41,6 +37,13 @@ Status PoseService::AddTool(ToolSpec spec) {
     return std::make_pair(r->beam_id, r->map_version);
   };
   auto publish = [this](const PoseOut& pose) { return dds_.PublishPose(pose); };
+  // A tool configured with a beam names that beam's current version from its
+  // first pose (not 0 until a relocalize request).
+  if (!spec.session.initial_beam.empty() && spec.session.initial_beam != "auto") {
+    if (std::optional<BeamRecord> r = catalog_->Get(spec.session.initial_beam)) {
+      spec.session.initial_version = r->map_version;
+    }
+  }
   tools_[id] = std::make_unique<ToolSession>(std::move(spec.session), std::move(spec.source),
                                              std::move(spec.tracker), publish, identify, log_);
   return Status::Ok();
@@ -199,27 +202,53 @@ ReplyMsg PoseService::FinishMapping(const RequestMsg& r, ToolSession* tool) {
   } else {
     BeamRecord record;
     record.beam_id = beam_id;
-    std::string mesh_error;
-    Status s = session->Finish(&record, &mesh_error);
+    FinishMappingOptions options;
+    options.replace_current = (r.flags & kRequestFlagReplaceCurrent) != 0;
+    FinishMappingResult result;
+    Status s = session->Finish(options, &record, &result);
     record.beam_id = beam_id;
-    BeamRecord stored;
-    if (s.ok()) s = catalog_->Put(record, &stored);
-    if (s.ok()) s = dds_.PublishMesh(stored);
+    // A version that did not become current is history: the catalogue (what
+    // tools track, "auto" identifies and clients see) keeps the current one.
+    BeamRecord stored = record;
+    if (s.ok() && result.made_current) {
+      s = catalog_->Put(record, &stored);
+      if (s.ok()) s = dds_.PublishMesh(stored);
+    }
     if (!s.ok()) {
       reply =
           ReplyTo(r, ReplyCode::kFailed, "finishing the map of '" + beam_id + "': " + s.message());
     } else {
-      // The map is stored and tracked even when its mesh failed: still OK,
-      // but the reply says so (message and mesh_error) - not only the store's
-      // report.
-      std::string message =
-          "stored '" + beam_id + "' version " + std::to_string(stored.map_version);
-      if (!mesh_error.empty()) message += " without a mesh: reconstruction failed: " + mesh_error;
+      // The map is stored even when its mesh failed or it did not become
+      // current: still OK, and the reply says which (message, mesh_error,
+      // made_current, current_reason) - not only the store's report.
+      // The catalogue numbers the version when the backend did not store it.
+      const uint32_t version = result.made_current ? stored.map_version : record.map_version;
+      std::string message = "stored '" + beam_id + "' version " + std::to_string(version) + " (" +
+                            std::to_string(result.frames_mapped) + " of " +
+                            std::to_string(result.frames_received) + " frames mapped)";
+      if (!result.mesh_error.empty()) {
+        message += " without a mesh: reconstruction failed: " + result.mesh_error;
+      }
+      message += "; " + result.current_reason;
       reply = ReplyTo(r, ReplyCode::kOk, message);
-      reply.mesh_error = mesh_error;
+      reply.mesh_error = result.mesh_error;
       reply.beam_id = beam_id;
-      reply.map_version = stored.map_version;
-      Status rs = tool->Relocalize(beam_id, stored.map_version);
+      reply.map_version = version;
+      reply.made_current = result.made_current;
+      reply.current_version = result.made_current ? version : result.current_version;
+      reply.current_reason = result.current_reason;
+      reply.tags = result.tags;
+      reply.previous_tags = result.previous_tags;
+      reply.residual_rms_px = result.residual_rms_px;
+      reply.previous_residual_rms_px = result.previous_residual_rms_px;
+      reply.reconstructed = result.reconstructed;
+      reply.previous_reconstructed = result.previous_reconstructed;
+      reply.coverage = result.coverage;
+      // The tool tracks the beam's current version (the new one, or the
+      // better one that stayed current).
+      std::optional<BeamRecord> current = catalog_->Get(beam_id);
+      Status rs = current ? tool->Relocalize(beam_id, current->map_version)
+                          : Status::Error("beam '" + beam_id + "' is not in the catalogue");
       if (!rs.ok()) Log(4, rs.message());
     }
   }
@@ -229,8 +258,9 @@ ReplyMsg PoseService::FinishMapping(const RequestMsg& r, ToolSession* tool) {
 
 void PoseService::MappingLoop() {
   // Finishing a map (global BA, mesh) runs below the tool pipelines, like
-  // the mapping sessions' workers (Linux: the nice value is per thread).
-  setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 10);
+  // the mapping sessions' workers (thread_priority.h).
+  const Status priority = SetCurrentThreadPriority(options_.mapping_priority);
+  if (!priority.ok()) Log(4, "mapping worker: " + priority.message());
   while (true) {
     std::function<void()> job;
     {
@@ -251,6 +281,8 @@ std::vector<ToolSnapshot> PoseService::Snapshots() const {
 }
 
 void PoseService::StatusLoop() {
+  std::vector<ToolSnapshot> previous;
+  bool was_overloaded = false;
   while (!stop_) {
     ServerStatusOut st;
     st.server_id = options_.dds.server_id;
@@ -258,6 +290,14 @@ void PoseService::StatusLoop() {
     st.num_beams = static_cast<uint32_t>(catalog_->List().size());
     st.mapping_busy = mapping_busy_;
     st.tools = Snapshots();
+    st.load = AssessLoad(LoadReportOptions(), st.tools, previous);
+    previous = st.tools;
+    // Said in the log too, when it starts and ends (not every second).
+    if (st.load.overloaded != was_overloaded) {
+      Log(st.load.overloaded ? 4 : 5,
+          st.load.overloaded ? st.load.message : "the tools keep up with their rates again");
+      was_overloaded = st.load.overloaded;
+    }
     Status s = dds_.PublishStatus(st);
     if (!s.ok()) Log(4, s.message());
     // Between samples, keep the liveliness lease renewed (a long status

@@ -32,6 +32,9 @@ struct PoseServiceOptions {
   ServiceDdsOptions dds;
   double status_period_s = 1.0;  // kerf/status rate
   std::string version = "0.1.0";
+  // The thread that finishes maps (global BA, mesh): below the tools
+  // (thread_priority.h).
+  ThreadPriority mapping_priority{5, true};
 };
 
 struct ToolSpec {

@@ -38,7 +38,11 @@ struct RequestMsg {
   int32_t kind = 0;
   std::string tool_id;
   std::string beam_id;
+  uint32_t flags = 0;  // kRequestFlag*
 };
+
+// kerf REQUEST_FLAG_* (idl/kerf.idl).
+inline constexpr uint32_t kRequestFlagReplaceCurrent = 1;
 
 struct ReplyMsg {
   std::string client_id;
@@ -51,6 +55,14 @@ struct ReplyMsg {
   // Finish mapping: why the stored version has no mesh ("" when it has one).
   std::string mesh_error;
   std::vector<BeamRecord> beams;  // list beams (sent as BeamInfo: sizes, not meshes)
+  // Finish mapping: the current-version decision (FinishMappingResult).
+  bool made_current = false;
+  uint32_t current_version = 0;
+  std::string current_reason;
+  uint32_t tags = 0, previous_tags = 0;
+  double residual_rms_px = -1.0, previous_residual_rms_px = -1.0;
+  bool reconstructed = false, previous_reconstructed = false;
+  double coverage = 0.0;
 };
 
 // The reply skeleton (ids and kind copied) for `request`.

@@ -220,6 +220,15 @@ Status ServiceDds::PublishStatus(const ServerStatusOut& st) {
     o.frames_published = t.frames_published;
     o.frames_dropped = t.frames_dropped;
     o.camera_reopens = t.camera_reopens;
+    o.fps_target = t.fps_target;
+    o.process_ms_p50 = t.process_wall.p50_s * 1e3;
+    o.process_ms_p99 = t.process_wall.p99_s * 1e3;
+    o.cpu_ms_per_frame = t.process_cpu.mean_s * 1e3;
+    o.load_message = Str("");
+    if (i < st.load.tools.size()) {
+      o.overloaded = st.load.tools[i].overloaded;
+      o.load_message = Str(st.load.tools[i].why);
+    }
   }
   kerf_ServerStatus s{};
   s.server_id = Str(st.server_id);
@@ -227,6 +236,11 @@ Status ServiceDds::PublishStatus(const ServerStatusOut& st) {
   s.version = Str(st.version);
   s.num_beams = st.num_beams;
   s.mapping_busy = st.mapping_busy;
+  s.cpu_cores_needed = st.load.cpu_cores_needed;
+  s.cpu_cores = static_cast<uint32_t>(st.load.cpu_cores);
+  s.load_average = st.load.load_average;
+  s.overloaded = st.load.overloaded;
+  s.load_message = Str(st.load.message);
   s.tools._buffer = tools.data();
   s.tools._length = s.tools._maximum = static_cast<uint32_t>(tools.size());
   s.tools._release = false;
@@ -248,6 +262,13 @@ Status ServiceDds::PublishReply(const ReplyMsg& r) {
   s.beam_id = Str(r.beam_id);
   s.map_version = r.map_version;
   s.mesh_error = Str(r.mesh_error);
+  s.made_current = r.made_current;
+  s.current_version = r.current_version;
+  s.current_reason = Str(r.current_reason);
+  s.quality = kerf_MapQuality{r.tags, r.residual_rms_px, r.reconstructed};
+  s.previous_quality =
+      kerf_MapQuality{r.previous_tags, r.previous_residual_rms_px, r.previous_reconstructed};
+  s.coverage = r.coverage;
   s.beams._buffer = beams.data();
   s.beams._length = s.beams._maximum = static_cast<uint32_t>(beams.size());
   s.beams._release = false;
@@ -279,6 +300,7 @@ std::vector<RequestMsg> ServiceDds::TakeRequests(int timeout_ms) {
       m.kind = s->kind;
       m.tool_id = s->tool_id ? s->tool_id : "";
       m.beam_id = s->beam_id ? s->beam_id : "";
+      m.flags = s->flags;
       out.push_back(std::move(m));
     }
     dds_return_loan(d.request_reader, samples, n);

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "server/service/beam_catalog.h"
+#include "server/service/load_report.h"
 #include "server/service/requests.h"
 #include "server/service/tool_session.h"
 
@@ -25,6 +26,7 @@ struct ServerStatusOut {
   uint32_t num_beams = 0;
   bool mapping_busy = false;
   std::vector<ToolSnapshot> tools;
+  LoadReport load;  // one ToolLoad per tool, same order
 };
 
 class ServiceDds {

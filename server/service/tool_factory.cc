@@ -11,6 +11,7 @@ Status MakeToolSpec(const ToolConfig& c, ToolSpec* spec, const ImagePipelineFact
   spec->session.tool_id = c.tool_id;
   spec->session.queue_capacity = static_cast<size_t>(c.queue);
   spec->session.initial_beam = c.beam;
+  spec->session.fps = c.fps;
   PoseSourceOptions po;
   po.fps = c.fps;
   po.marker_ids = c.markers;

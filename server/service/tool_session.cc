@@ -19,6 +19,7 @@ ToolSession::ToolSession(ToolSessionOptions options, std::unique_ptr<FrameSource
   if (!log_) log_ = [](int, const std::string&) {};
   if (!options_.initial_beam.empty()) {
     target_beam_ = options_.initial_beam;
+    target_version_ = options_.initial_version;
     target_changed_ = true;
   }
 }
@@ -54,7 +55,19 @@ void ToolSession::SetCamera(int state, const std::string& message) {
   camera_message_ = message;
 }
 
+void ToolSession::ApplyPriority(const char* thread) {
+  if (options_.priority.nice == 0 && !options_.priority.batch) return;
+  const Status s = SetCurrentThreadPriority(options_.priority);
+  if (!s.ok()) log_(4, "tool " + options_.tool_id + ": " + thread + " thread: " + s.message());
+}
+
+void ToolSession::RecordCost(double published_at, double wall_start, double cpu_start) {
+  process_wall_.Add(published_at, wire::NowUnixSeconds() - wall_start);
+  process_cpu_.Add(published_at, CurrentThreadCpuSeconds() - cpu_start);
+}
+
 void ToolSession::CaptureLoop() {
+  ApplyPriority("capture");
   bool open = false;
   while (!stop_) {
     if (!open) {
@@ -96,9 +109,12 @@ void ToolSession::CaptureLoop() {
 }
 
 void ToolSession::ProcessLoop() {
+  ApplyPriority("processing");
   while (!stop_) {
     std::optional<Frame> frame = queue_.Pop(std::chrono::milliseconds(100));
     if (!frame) continue;
+    const double wall_start = wire::NowUnixSeconds();
+    const double cpu_start = CurrentThreadCpuSeconds();
 
     // Apply a pending relocalisation on this thread: the tracker is only ever
     // touched here.
@@ -131,6 +147,7 @@ void ToolSession::ProcessLoop() {
       out.result.state = kTrackingMapping;
       const double published_at = publish_ ? publish_(out) : wire::NowUnixSeconds();
       latency_.Add(published_at, published_at - frame->exposure_time);
+      RecordCost(published_at, wall_start, cpu_start);
       std::lock_guard<std::mutex> lock(mutex_);
       ++published_;
       continue;
@@ -169,6 +186,8 @@ void ToolSession::ProcessLoop() {
         out.result.markers_used = 0;
         const double published_at = publish_ ? publish_(out) : wire::NowUnixSeconds();
         latency_.Add(published_at, published_at - frame->exposure_time);
+        RecordCost(published_at, wall_start, cpu_start);
+        RecordCost(published_at, wall_start, cpu_start);
         std::lock_guard<std::mutex> lock(mutex_);
         ++published_;
         continue;
@@ -197,6 +216,7 @@ void ToolSession::ProcessLoop() {
     out.exposure_time = frame->exposure_time;
     const double published_at = publish_ ? publish_(out) : wire::NowUnixSeconds();
     latency_.Add(published_at, published_at - frame->exposure_time);
+    RecordCost(published_at, wall_start, cpu_start);
     std::lock_guard<std::mutex> lock(mutex_);
     state_ = out.result.state;
     ++published_;
@@ -245,6 +265,9 @@ bool ToolSession::mapping() const {
 ToolSnapshot ToolSession::Snapshot() const {
   ToolSnapshot s;
   s.latency = latency_.Summarize();
+  s.process_wall = process_wall_.Summarize();
+  s.process_cpu = process_cpu_.Summarize();
+  s.fps_target = options_.fps;
   s.frames_dropped = queue_.dropped();
   s.tool_id = options_.tool_id;
   s.camera_uri = source_->uri();

@@ -20,6 +20,7 @@
 #include "server/service/frame_source.h"
 #include "server/service/latency_stats.h"
 #include "server/service/mapping_backend.h"
+#include "server/service/thread_priority.h"
 
 namespace kerf::service {
 
@@ -31,6 +32,13 @@ struct ToolSessionOptions {
   // The beam to track when the session starts ("" = idle until a relocalize
   // request, "auto" = identify from the tags seen).
   std::string initial_beam;
+  // Its version (the catalogue's current one), so the first poses name it.
+  uint32_t initial_version = 0;
+  // The source's configured rate (0: unknown): the per-frame budget the
+  // status compares the measured costs with.
+  double fps = 0.0;
+  // The capture and processing threads' priority (thread_priority.h).
+  ThreadPriority priority;
 };
 
 // What the session hands to the publisher for each tracked frame.
@@ -63,6 +71,11 @@ struct ToolSnapshot {
   uint64_t frames_dropped = 0;
   uint32_t camera_reopens = 0;
   bool mapping = false;
+  // Per-frame costs of the processing thread (pop -> published): wall time
+  // and the thread's CPU time, over the latency window.
+  double fps_target = 0.0;
+  LatencyStats::Summary process_wall;
+  LatencyStats::Summary process_cpu;
 };
 
 class ToolSession {
@@ -101,6 +114,9 @@ class ToolSession {
   void CaptureLoop();
   void ProcessLoop();
   void SetCamera(int state, const std::string& message);
+  void ApplyPriority(const char* thread);
+  // Per-frame cost of the frame popped at `wall_start` / `cpu_start`.
+  void RecordCost(double published_at, double wall_start, double cpu_start);
   bool SleepFor(double seconds);  // false when stopping
 
   ToolSessionOptions options_;
@@ -111,6 +127,8 @@ class ToolSession {
   LogFn log_;
   BoundedQueue<Frame> queue_;
   LatencyStats latency_;
+  LatencyStats process_wall_;  // seconds per frame, pop -> published
+  LatencyStats process_cpu_;   // the processing thread's CPU seconds per frame
 
   std::atomic<bool> stop_{false};
   std::thread capture_thread_;

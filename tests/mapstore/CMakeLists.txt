@@ -8,3 +8,5 @@ kerf_test(store_concurrency_test SOURCES store_concurrency_test.cc LIBS kerf_map
 kerf_test(maps_cli_test SOURCES maps_cli_test.cc
   LIBS kerf_cli kerf_mapstore nlohmann_json::nlohmann_json LABEL integration TIMEOUT 120)
 kerf_test(store_paths_test SOURCES store_paths_test.cc LIBS kerf_mapstore LABEL unit)
+kerf_test(current_policy_test SOURCES current_policy_test.cc
+  LIBS kerf_mapstore nlohmann_json::nlohmann_json LABEL unit)

@@ -29,11 +29,12 @@ std::unique_ptr<MapStore> OpenStore(const fs::path& root, StoreOptions options =
   return store;
 }
 
-int Add(MapStore* store, const std::string& beam, const BeamMap& map, bool make_current = true) {
+int Add(MapStore* store, const std::string& beam, const BeamMap& map,
+        CurrentPolicy policy = CurrentPolicy::kIfNotWorse) {
   AddVersionRequest request;
   request.map = map;
   request.tool = "test";
-  request.make_current = make_current;
+  request.current = policy;
   AddVersionResult result;
   const Status status = store->AddVersion(beam, request, &result);
   EXPECT_TRUE(status.ok()) << status.message();
@@ -133,7 +134,7 @@ TEST(MapStore, HistoryParentsAndSetCurrent) {
   auto store = OpenStore(testing::TempDir() / "store");
   EXPECT_EQ(Add(store.get(), "b", MakeStoreMap(0, 3, 100)), 1);
   EXPECT_EQ(Add(store.get(), "b", MakeStoreMap(0, 4, 200)), 2);
-  EXPECT_EQ(Add(store.get(), "b", MakeStoreMap(0, 5, 300), /*make_current=*/false), 3);
+  EXPECT_EQ(Add(store.get(), "b", MakeStoreMap(0, 5, 300), CurrentPolicy::kKeep), 3);
   BeamInfo beam;
   std::vector<VersionInfo> history;
   ASSERT_TRUE(store->GetBeam("b", &beam, &history).ok());
@@ -288,6 +289,7 @@ TEST(MapStore, ConflictPolicyWarnsOrRefuses) {
   EXPECT_EQ(result.conflicts[0].beams, (std::vector<std::string>{"a", "b"}));
   // A new version of the same beam never conflicts with itself.
   request.map = MakeStoreMap(100, 3);
+  request.current = CurrentPolicy::kReplace;  // fewer tags: current only on request
   ASSERT_TRUE(store->AddVersion("a", request, &result).ok());
   EXPECT_TRUE(result.conflicts.empty());
   // "a" now owns only 100..102: no conflict remains.
@@ -417,13 +419,17 @@ TEST(MapStore, CheckFindsAndRepairsDamage) {
 
   CheckReport report;
   ASSERT_TRUE(store->Check(false, &report).ok());
-  EXPECT_EQ(report.problems.size(), 4u);
+  EXPECT_EQ(report.problems.size(), 2u);
   std::string all;
   for (const std::string& p : report.problems) all += p + "\n";
   EXPECT_NE(all.find("version 3"), std::string::npos) << all;
   EXPECT_NE(all.find("version 1"), std::string::npos) << all;
-  EXPECT_NE(all.find("orphan"), std::string::npos) << all;
-  EXPECT_NE(all.find("staging"), std::string::npos) << all;
+  // What a killed writer leaves is never read: leftovers, not problems.
+  EXPECT_EQ(report.leftovers.size(), 2u);
+  std::string left;
+  for (const std::string& p : report.leftovers) left += p + "\n";
+  EXPECT_NE(left.find("uncommitted version folder"), std::string::npos) << left;
+  EXPECT_NE(left.find("staging"), std::string::npos) << left;
   EXPECT_TRUE(report.repairs.empty());
 
   ASSERT_TRUE(store->Check(true, &report).ok());

@@ -121,9 +121,12 @@ TEST_F(MapsCli, ImportQueryAndMaintain) {
            "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
            "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
   }
-  run = Kerf("add mid_map '" + kmap.string() + "' --mesh '" + ply.string() + "' --note rescan");
+  // (A 5-tag rescan of a 95-tag beam is worse: --replace makes it current.)
+  run = Kerf("add mid_map '" + kmap.string() + "' --mesh '" + ply.string() +
+             "' --note rescan --replace");
   ASSERT_EQ(run.code, 0) << run.out;
   EXPECT_NE(run.out.find("added mid_map v2"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("now current"), std::string::npos) << run.out;
   json show = KerfJson("show mid_map");
   EXPECT_EQ(show["current_version"], 2);
   ASSERT_EQ(show["history"].size(), 2u);
@@ -170,6 +173,47 @@ TEST_F(MapsCli, ImportQueryAndMaintain) {
 
   json gc = KerfJson("gc --keep 1");
   EXPECT_EQ(gc["trash_emptied"], 2);  // the rm'd beam and the broken version
+}
+
+// #13: a worse map never silently replaces the current one. `kerf maps add`
+// keeps the better version current and says why with the numbers (text and
+// --json); --replace overrides, --no-current keeps.
+TEST_F(MapsCli, AddKeepsTheBetterVersionCurrentAndSaysWhy) {
+  const fs::path full = testing::TempDir() / "full.kmap";
+  const fs::path part = testing::TempDir() / "part.kmap";
+  ASSERT_TRUE(WriteMapFile(full.string(), testing::MakeStoreMap(0, 50)).ok());
+  ASSERT_TRUE(WriteMapFile(part.string(), testing::MakeStoreMap(0, 20)).ok());
+  CliRun run = Kerf("add b '" + full.string() + "'");
+  ASSERT_EQ(run.code, 0) << run.out;
+  EXPECT_NE(run.out.find("first version"), std::string::npos) << run.out;
+  run = Kerf("add b '" + part.string() + "'");
+  ASSERT_EQ(run.code, 0) << run.out;
+  EXPECT_NE(run.out.find("added b v2 (20 markers), not current (v1 is)"), std::string::npos)
+      << run.out;
+  EXPECT_NE(run.out.find("v1 stays current: v2 is worse: 20 tags, fewer than 49"),
+            std::string::npos)
+      << run.out;
+  EXPECT_NE(run.out.find("covers 40.0 %"), std::string::npos) << run.out;
+  EXPECT_EQ(KerfJson("show b")["current_version"], 1);
+  json added = KerfJson("add b '" + part.string() + "'");
+  EXPECT_EQ(added["version"], 3);
+  EXPECT_EQ(added["made_current"], false);
+  EXPECT_EQ(added["current_version"], 1);
+  EXPECT_EQ(added["quality"]["tags"], 20);
+  EXPECT_EQ(added["previous_quality"]["tags"], 50);
+  EXPECT_DOUBLE_EQ(added["coverage"].get<double>(), 0.4);
+  // These synthetic maps carry no calibration: their residual is not
+  // measured (null), and the other measures decide.
+  EXPECT_TRUE(added["quality"]["residual_rms_px"].is_null()) << added.dump();
+  run = Kerf("add b '" + part.string() + "' --replace");
+  ASSERT_EQ(run.code, 0) << run.out;
+  EXPECT_NE(run.out.find("now current"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("although it is worse"), std::string::npos) << run.out;
+  EXPECT_EQ(KerfJson("show b")["current_version"], 4);
+  run = Kerf("add b '" + full.string() + "' --no-current");
+  ASSERT_EQ(run.code, 0) << run.out;
+  EXPECT_NE(run.out.find("v4 stays current as requested"), std::string::npos) << run.out;
+  EXPECT_NE(Kerf("add b '" + full.string() + "' --no-current --replace").code, 0);
 }
 
 TEST_F(MapsCli, BadInputGivesClearErrors) {

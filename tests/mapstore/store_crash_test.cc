@@ -34,6 +34,7 @@ using testing::MakeStoreMap;
   for (int i = 0; i < num_adds; ++i) {
     AddVersionRequest request;
     request.map = MakeStoreMap(static_cast<int>(stamp % 50), 20, stamp + i);
+    request.current = CurrentPolicy::kReplace;  // each add replaces: what is tested is the crash
     AddVersionResult result;
     if (!store->AddVersion("beam", request, &result).ok()) _exit(4);
   }
@@ -77,6 +78,11 @@ TEST(StoreCrash, KillAtEveryStepOfAdd) {
 
     const std::string when = "after a kill at " + point + " (rep " + std::to_string(rep) + ")";
     ExpectConsistent(store.get(), when, /*allow_orphans=*/true);
+    // #13 "Seen" 7: a kill must not leave `kerf maps check` failing: what
+    // the writer left is a leftover, not a problem.
+    CheckReport check;
+    ASSERT_TRUE(store->Check(false, &check).ok());
+    EXPECT_TRUE(check.ok()) << when << ": " << (check.problems.empty() ? "" : check.problems[0]);
     int64_t stamp_after = 0;
     const int version_after = CurrentVersion(store.get(), &stamp_after);
     if (point == "add:committed") {
@@ -124,6 +130,9 @@ TEST(StoreCrash, KillAtRandomMoments) {
     if (WIFSIGNALED(wstatus)) ++killed;
     const std::string when = "after a random kill (rep " + std::to_string(rep) + ")";
     ExpectConsistent(store.get(), when, /*allow_orphans=*/true);
+    CheckReport check;
+    ASSERT_TRUE(store->Check(false, &check).ok());
+    EXPECT_TRUE(check.ok()) << when << ": " << (check.problems.empty() ? "" : check.problems[0]);
     // Every committed version loads, and versions are numbered without gaps.
     BeamInfo info;
     std::vector<VersionInfo> history;
@@ -157,6 +166,35 @@ void KillChildAt(const std::string& root, const std::string& point, Body body) {
   ASSERT_TRUE(WIFSIGNALED(wstatus) && WTERMSIG(wstatus) == SIGKILL) << point;
 }
 
+// #13 "Seen" 7: a stale staging folder (or an uncommitted version folder)
+// left by a killed add is removed by the next add of the beam, as the docs
+// say; before, staging folders stayed until check --repair.
+TEST(StoreCrash, TheNextAddRemovesWhatAKilledAddLeft) {
+  const std::string root = (testing::TempDir() / "store").string();
+  std::unique_ptr<MapStore> store;
+  ASSERT_TRUE(MapStore::Open(root, StoreOptions(), &store).ok());
+  AddVersionRequest request;
+  request.map = MakeStoreMap(0, 20, 1000);
+  AddVersionResult result;
+  ASSERT_TRUE(store->AddVersion("beam", request, &result).ok());
+  for (const char* point : {"add:map_staged", "add:staged", "add:renamed", "add:before_commit"}) {
+    const pid_t pid = fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) ChildAdd(root, point, 5000, 1);
+    int wstatus = 0;
+    ASSERT_EQ(waitpid(pid, &wstatus, 0), pid);
+    ASSERT_TRUE(WIFSIGNALED(wstatus)) << point;
+    CheckReport report;
+    ASSERT_TRUE(store->Check(false, &report).ok());
+    EXPECT_TRUE(report.ok()) << point;
+    EXPECT_EQ(report.leftovers.size(), 1u) << point;
+    request.map = MakeStoreMap(0, 20, 6000);
+    ASSERT_TRUE(store->AddVersion("beam", request, &result).ok()) << point;
+    ExpectConsistent(store.get(), std::string("an add after a kill at ") + point);
+    EXPECT_TRUE(fs::is_empty(fs::path(root) / "staging")) << point;
+  }
+}
+
 TEST(StoreCrash, KillDuringFirstAddRmAndGc) {
   const std::string root = (testing::TempDir() / "store").string();
   std::unique_ptr<MapStore> store;
@@ -179,6 +217,8 @@ TEST(StoreCrash, KillDuringFirstAddRmAndGc) {
 
   // rm dies between its commit and moving the folder: the beam is gone from
   // the catalogue and its files end up in the trash after repair, not lost.
+  // Check names it an unfinished rm (#13 "Seen" 7: it said "an add that did
+  // not commit").
   ASSERT_TRUE(add(store.get(), "doomed", 3));
   KillChildAt(root, "rm:committed", [&](MapStore* s) {
     std::string trash;
@@ -187,6 +227,16 @@ TEST(StoreCrash, KillDuringFirstAddRmAndGc) {
   ExpectConsistent(store.get(), "after a killed rm", /*allow_orphans=*/true);
   EXPECT_FALSE(store->GetBeam("doomed", &info, nullptr).ok());
   CheckReport report;
+  ASSERT_TRUE(store->Check(false, &report).ok());
+  EXPECT_TRUE(report.ok());
+  ASSERT_EQ(report.leftovers.size(), 1u);
+  EXPECT_NE(report.leftovers[0].find("an rm of 'doomed' that did not finish"), std::string::npos)
+      << report.leftovers[0];
+  EXPECT_EQ(report.leftovers[0].find("add"), std::string::npos) << report.leftovers[0];
+  // A catalogue rebuild must not bring the removed beam back.
+  CheckReport rebuilt;
+  ASSERT_TRUE(store->RebuildCatalogue(&rebuilt).ok());
+  EXPECT_FALSE(store->GetBeam("doomed", &info, nullptr).ok());
   ASSERT_TRUE(store->Check(true, &report).ok());
   ExpectConsistent(store.get(), "after a killed rm, repaired");
   bool in_trash = false;
@@ -195,6 +245,31 @@ TEST(StoreCrash, KillDuringFirstAddRmAndGc) {
                 fs::exists(entry.path() / "v000001" / "map.kmap");
   }
   EXPECT_TRUE(in_trash);
+
+  // rm dies before its commit: the beam is intact; the next add clears the
+  // reservation it left. rm dies after moving the folder: only its mark is
+  // left, which repair removes.
+  ASSERT_TRUE(add(store.get(), "kept", 4));
+  KillChildAt(root, "rm:reserved", [&](MapStore* s) {
+    std::string trash;
+    (void)s->RemoveBeam("kept", &trash);
+  });
+  ASSERT_TRUE(store->GetBeam("kept", &info, nullptr).ok());
+  ASSERT_TRUE(store->Check(false, &report).ok());
+  EXPECT_TRUE(report.ok());
+  ASSERT_EQ(report.leftovers.size(), 1u);
+  EXPECT_NE(report.leftovers[0].find("did not commit (the beam is intact)"), std::string::npos)
+      << report.leftovers[0];
+  ASSERT_TRUE(add(store.get(), "kept", 5));
+  ExpectConsistent(store.get(), "an add after a killed rm");  // no leftovers at all
+  KillChildAt(root, "rm:moved", [&](MapStore* s) {
+    std::string trash;
+    (void)s->RemoveBeam("kept", &trash);
+  });
+  EXPECT_FALSE(store->GetBeam("kept", &info, nullptr).ok());
+  ExpectConsistent(store.get(), "after an rm killed at its end", /*allow_orphans=*/true);
+  ASSERT_TRUE(store->Check(true, &report).ok());
+  ExpectConsistent(store.get(), "after an rm killed at its end, repaired");
 
   // gc dies after dropping the rows: the kept versions load, leftovers are orphans.
   for (int v = 0; v < 3; ++v) ASSERT_TRUE(add(store.get(), "g", 10 + v));

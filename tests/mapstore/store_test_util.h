@@ -38,19 +38,19 @@ inline BeamMap MakeStoreMap(int first_id, int count, int64_t stamp = 1765500000)
   return map;
 }
 
-// The store is consistent: check finds nothing, and every beam's current map
-// loads with as many markers as the catalogue says. After a crash,
-// `allow_orphans` tolerates what a killed writer legitimately leaves behind
-// (uncommitted folders, which nothing reads and check --repair removes).
+// The store is consistent: check finds no problem, and every beam's current
+// map loads with as many markers as the catalogue says. After a crash,
+// `allow_orphans` tolerates the leftovers a killed writer legitimately leaves
+// behind (uncommitted folders, which nothing reads, the next add removes
+// and check --repair removes); otherwise there must be none either.
 inline void ExpectConsistent(MapStore* store, const std::string& when, bool allow_orphans = false) {
   CheckReport report;
   const Status status = store->Check(/*repair=*/false, &report);
   ASSERT_TRUE(status.ok()) << when << ": " << status.message();
   std::string problems;
-  for (const std::string& p : report.problems) {
-    const bool leftover = p.find("orphan version folder") != std::string::npos ||
-                          p.find("stale staging folder") != std::string::npos;
-    if (!(allow_orphans && leftover)) problems += "\n  " + p;
+  for (const std::string& p : report.problems) problems += "\n  " + p;
+  if (!allow_orphans) {
+    for (const std::string& p : report.leftovers) problems += "\n  leftover: " + p;
   }
   EXPECT_TRUE(problems.empty()) << when << ":" << problems;
   std::vector<BeamInfo> beams;

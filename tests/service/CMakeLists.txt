@@ -2,7 +2,7 @@
 # uses its own DDS domain id so parallel ctest runs never mix their samples.
 kerf_test(service_unit_test
   SOURCES bounded_queue_test.cc latency_stats_test.cc requests_test.cc beam_catalog_test.cc
-          kerfd_config_test.cc
+          kerfd_config_test.cc load_report_test.cc
   LIBS kerf_service LABEL unit TIMEOUT 60)
 kerf_test(pose_service_test
   SOURCES loopback_env.cc pose_service_test.cc ros2_topics_test.cc fault_handling_test.cc mapping_requests_test.cc
@@ -54,7 +54,7 @@ if(OPENSSL_PROGRAM)
 endif()
 
 # The engine adapters (image sources, marker tracker, map store).
-kerf_test(service_engine_test SOURCES engine_test.cc
+kerf_test(service_engine_test SOURCES engine_test.cc mapping_frame_selection_test.cc
   LIBS kerf_service_engine kerf_mapstore opencv_imgcodecs LABEL unit TIMEOUT 60)
 
 # The mapping backend on a short rendered sweep (synth -> map -> mesh -> store),
@@ -62,3 +62,10 @@ kerf_test(service_engine_test SOURCES engine_test.cc
 kerf_test(mapping_engine_test SOURCES mapping_engine_test.cc
   LIBS kerf_service_engine kerf_synth kerf_reconstruct kerf_slam kerf_mapstore kerf_client kerf_idl
   LABEL integration TIMEOUT 120)
+
+# The demo's live phase (mapping camera + two tools through the request API)
+# quiet and beside bounded CPU hogs (2 per core, stopping by themselves after
+# 150 s): the map is complete and both tools track (#13, "Under load").
+kerf_test(live_load_test SOURCES live_load_test.cc
+  LIBS kerf_service_engine kerf_synth kerf_reconstruct kerf_slam kerf_mapstore kerf_client kerf_idl
+  LABEL integration TIMEOUT 400)

@@ -26,6 +26,7 @@
 #include "server/service/engine/mapping_engine.h"
 #include "server/service/pose_service.h"
 #include "server/slam/map_evaluation.h"
+#include "tests/service/rendered_sweep.h"
 #include "tests/service/service_test_util.h"
 #include "tools/synth/scene.h"
 #include "tools/synth/scene_renderer.h"
@@ -34,66 +35,9 @@
 namespace kerf::service {
 namespace {
 
-struct Sweep {
-  Camera camera;
-  std::string family;
-  double tag_size = 0.0;
-  std::vector<Frame> frames;
-  std::vector<MapMarker> truth;
-};
-
-// Renders the sweep once for all tests.
-const Sweep& RenderedSweep() {
-  static const Sweep sweep = [] {
-    Sweep s;
-    synth::Scene scene;
-    EXPECT_TRUE(synth::BuiltinScene("workshop-mapping", &scene).ok());
-    scene.beam_size = Eigen::Vector3d(0.5, 0.14, 0.14);
-    scene.camera = Camera::Pinhole(640, 360, 450, 450, 319.5, 179.5, {0.02, -0.01, 0, 0, 0});
-    scene.trajectory.frames = 80;
-    scene.trajectory.passes = 2;
-    scene.effects.supersampling = 1;
-    s.camera = scene.camera;
-    s.family = scene.tags.family;
-    s.tag_size = scene.tags.size;
-    synth::SceneRenderer renderer;
-    const Status init = renderer.Init(scene);
-    EXPECT_TRUE(init.ok()) << init.message();
-    for (const synth::PlacedTag& t : renderer.tags()) {
-      MapMarker m;
-      m.id = t.id;
-      m.T_beam_marker = t.T_beam_marker;
-      m.corners = MarkerCorners(t.T_beam_marker, t.size);
-      s.truth.push_back(m);
-    }
-    const Status r = synth::RenderSequence(scene, {}, [&s](const synth::RenderedFrame& f) {
-      Frame frame;
-      frame.seq = s.frames.size();
-      frame.exposure_time = f.gt.timestamp;
-      frame.payload = std::make_shared<cv::Mat>(f.image.clone());
-      s.frames.push_back(std::move(frame));
-      return Status::Ok();
-    });
-    EXPECT_TRUE(r.ok()) << r.message();
-    return s;
-  }();
-  return sweep;
-}
-
-// What kerfd would do with kerf_reconstruct linked: the mapped tags ->
-// ReconstructBeam; the scene has no tags on the bottom face, so that side is
-// inferred.
-Status Reconstruct(const BeamMap& map, TriangleMesh* mesh, std::string* report_json) {
-  std::vector<TagQuad> tags;
-  for (const MapMarker& m : map.markers) tags.push_back(TagQuad{m.id, m.corners});
-  BeamReconstructionOptions options;
-  options.allow_inferred_sides = true;
-  BeamReconstruction result;
-  const Status s = ReconstructBeam(options, tags, &result);
-  *report_json = ReconstructionReportJson(result, s, map.beam_id, tags.size());
-  if (s.ok()) *mesh = result.mesh;
-  return s;
-}
+using testing::Reconstruct;
+using testing::RenderedSweep;
+using testing::Sweep;
 
 class MappingEngineTest : public ::testing::Test {
  protected:
@@ -134,8 +78,10 @@ TEST_F(MappingEngineTest, MapsStoresAndReconstructsTheBeam) {
   ASSERT_TRUE(s.ok()) << s.message();
   Feed(session.get());
   BeamRecord record;
-  std::string mesh_error = "not cleared";
-  s = session->Finish(&record, &mesh_error);
+  FinishMappingResult result;
+  result.mesh_error = "not cleared";
+  s = session->Finish({}, &record, &result);
+  const std::string& mesh_error = result.mesh_error;
   ASSERT_TRUE(s.ok()) << s.message();
   EXPECT_TRUE(mesh_error.empty()) << mesh_error;
   EXPECT_EQ(record.map_version, 1u);  // the store's number
@@ -208,10 +154,10 @@ TEST_F(MappingEngineTest, FailedReconstructionStillStoresTheMap) {
   ASSERT_TRUE(s.ok()) << s.message();
   Feed(session.get());
   BeamRecord record;
-  std::string mesh_error;
-  s = session->Finish(&record, &mesh_error);
+  FinishMappingResult result;
+  s = session->Finish({}, &record, &result);
   ASSERT_TRUE(s.ok()) << s.message();
-  EXPECT_EQ(mesh_error, "the -z side has no tagged face");
+  EXPECT_EQ(result.mesh_error, "the -z side has no tagged face");
   EXPECT_EQ(record.map_version, 1u);
   EXPECT_FALSE(record.mesh);
   EXPECT_FALSE(record.marker_ids.empty());
@@ -222,6 +168,61 @@ TEST_F(MappingEngineTest, FailedReconstructionStillStoresTheMap) {
   EXPECT_EQ(map.markers.size(), record.marker_ids.size());
   TriangleMesh mesh;
   EXPECT_FALSE(store->LoadMesh("beam-2", 0, &mesh).ok());
+}
+
+// #13 "Seen" 1: under CPU shortage a live session mapped part of the beam,
+// and that version replaced the complete one as current. A partial live map
+// (the first quarter of the sweep) is stored as history; the complete
+// version stays current, and the result says why with the numbers. Asked
+// to replace, the partial map becomes current.
+TEST_F(MappingEngineTest, APartialLiveMapDoesNotReplaceACompleteOne) {
+  auto engine = Engine(Reconstruct);
+  // Version 1: the whole sweep.
+  std::unique_ptr<MappingSession> session;
+  ASSERT_TRUE(engine->Start("drill", "beam-4", nullptr, &session).ok());
+  Feed(session.get());
+  BeamRecord complete;
+  FinishMappingResult result;
+  Status s = session->Finish({}, &complete, &result);
+  ASSERT_TRUE(s.ok()) << s.message();
+  ASSERT_TRUE(result.made_current) << result.current_reason;
+  ASSERT_GE(result.residual_rms_px, 0.0);  // recorded for later comparisons
+
+  const std::vector<Frame>& frames = RenderedSweep().frames;
+  for (const bool replace : {false, true}) {
+    ASSERT_TRUE(engine->Start("drill", "beam-4", &complete, &session).ok());
+    for (size_t i = 0; i < frames.size() / 4; ++i) session->AddFrame(frames[i]);
+    BeamRecord partial;
+    FinishMappingOptions options;
+    options.replace_current = replace;
+    s = session->Finish(options, &partial, &result);
+    ASSERT_TRUE(s.ok()) << s.message();
+    ASSERT_LT(partial.marker_ids.size(), complete.marker_ids.size() * 3 / 4)
+        << "the first quarter of the sweep should not see most tags";
+    EXPECT_EQ(result.made_current, replace) << result.current_reason;
+    EXPECT_EQ(result.tags, partial.marker_ids.size());
+    EXPECT_EQ(result.previous_tags, complete.marker_ids.size());
+    EXPECT_LT(result.coverage, 0.75);
+    std::unique_ptr<MapStore> store;
+    ASSERT_TRUE(MapStore::Open(root_.string(), StoreOptions(), &store).ok());
+    if (!replace) {
+      EXPECT_EQ(partial.map_version, 2u);
+      EXPECT_EQ(result.current_version, 1u);
+      EXPECT_NE(result.current_reason.find("v1 stays current"), std::string::npos)
+          << result.current_reason;
+      EXPECT_NE(result.current_reason.find(std::to_string(partial.marker_ids.size()) + " tags"),
+                std::string::npos)
+          << result.current_reason;
+      EXPECT_EQ(store->ResolveVersion("beam-4", 0), 1);
+    } else {
+      EXPECT_EQ(partial.map_version, 3u);
+      EXPECT_EQ(result.current_version, 3u);
+      EXPECT_NE(result.current_reason.find("as requested (replace) although it is worse"),
+                std::string::npos)
+          << result.current_reason;
+      EXPECT_EQ(store->ResolveVersion("beam-4", 0), 3);
+    }
+  }
 }
 
 TEST_F(MappingEngineTest, RefusesUnknownToolsAndEmptySessions) {
@@ -237,8 +238,8 @@ TEST_F(MappingEngineTest, RefusesUnknownToolsAndEmptySessions) {
   s = engine->Start("drill", "beam-3", nullptr, &session);
   ASSERT_TRUE(s.ok()) << s.message();
   BeamRecord record;
-  std::string mesh_error;
-  s = session->Finish(&record, &mesh_error);
+  FinishMappingResult result;
+  s = session->Finish({}, &record, &result);
   EXPECT_FALSE(s.ok());
   EXPECT_NE(s.message().find("no image frames"), std::string::npos) << s.message();
 }

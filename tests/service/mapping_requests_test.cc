@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <set>
 
 #include "client-sdk/client.h"
 #include "server/service/pose_service.h"
@@ -22,19 +23,39 @@ struct Counters {
   std::atomic<int> frames{0};
   std::atomic<int> finished{0};
   std::atomic<bool> fail_mesh{false};  // the next Finish() stores no mesh
+  // The next Finish() reports a worse map: the current version 1 stays.
+  std::atomic<bool> keep_current{false};
+  std::atomic<bool> replace_asked{false};  // the last Finish() was asked to replace
 };
 
 class RecordingSession : public service::MappingSession {
  public:
   explicit RecordingSession(std::shared_ptr<Counters> c) : c_(std::move(c)) {}
   void AddFrame(const service::Frame&) override { ++c_->frames; }
-  Status Finish(service::BeamRecord* record, std::string* mesh_error) override {
-    mesh_error->clear();
+  Status Finish(const service::FinishMappingOptions& options, service::BeamRecord* record,
+                service::FinishMappingResult* result) override {
+    *result = service::FinishMappingResult();
     if (c_->frames == 0) return Status::Error("no frames were fed to the map");
     record->marker_ids = {100, 101, 102};
     ++c_->finished;
+    c_->replace_asked = options.replace_current;
+    if (c_->keep_current && !options.replace_current) {
+      record->map_version = 2;  // as the store numbers it
+      result->made_current = false;
+      result->current_version = 1;
+      result->current_reason = "v1 stays current: v2 is worse: 3 tags, fewer than 40";
+      result->tags = 3;
+      result->previous_tags = 40;
+      result->coverage = 0.025;
+      result->residual_rms_px = 0.3;
+      result->previous_residual_rms_px = 0.2;
+      result->previous_reconstructed = true;
+      result->frames_received = 90;
+      result->frames_mapped = 60;
+      return Status::Ok();
+    }
     if (c_->fail_mesh) {
-      *mesh_error = "the -z side has no tagged face";
+      result->mesh_error = "the -z side has no tagged face";
       return Status::Ok();
     }
     record->mesh = std::make_shared<TriangleMesh>(testing::GridBeamMesh(6));
@@ -154,6 +175,68 @@ TEST(MappingRequestsTest, FailedReconstructionIsInTheReply) {
   EXPECT_NE(r.message.find("the -z side has no tagged face"), std::string::npos) << r.message;
   ASSERT_TRUE(catalog->Get("beam-bare"));
   EXPECT_FALSE(catalog->Get("beam-bare")->mesh);
+  server.Stop();
+}
+
+// A finished map that is worse than the beam's current version: stored as
+// history; the catalogue, the published mesh and the tool stay on the
+// current version, and the reply carries the decision and its numbers.
+// With the replace flag the backend is asked to make it current.
+TEST(MappingRequestsTest, AWorseMapIsKeptAndTheReplySaysWhy) {
+  constexpr int kDomain = 43;
+  auto counters = std::make_shared<Counters>();
+  counters->keep_current = true;
+  auto catalog = testing::CatalogWith({{"beam-a", {1}}});
+  ASSERT_EQ(catalog->Get("beam-a")->map_version, 1u);
+  service::PoseService server(testing::ServiceOptionsOn(kDomain), catalog,
+                              std::make_shared<RecordingBackend>(counters), {});
+  ASSERT_TRUE(server.AddTool(testing::OrbitTool("drill", 60.0)).ok());
+  ASSERT_TRUE(server.Start().ok());
+  ClientOptions co;
+  co.domain_id = kDomain;
+  std::string error;
+  auto client = Client::Create(co, &error);
+  ASSERT_TRUE(client) << error;
+  ASSERT_TRUE(client->WaitForServer(10.0));
+  ASSERT_TRUE(client->StartMapping("drill", "beam-a").get().ok);
+  ASSERT_TRUE(WaitUntil([&] { return counters->frames > 5; }, 5.0));
+  RequestResult r = client->FinishMapping("drill").get();
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_FALSE(counters->replace_asked);
+  EXPECT_EQ(r.map_version, 2u);
+  EXPECT_FALSE(r.made_current);
+  EXPECT_EQ(r.current_version, 1u);
+  EXPECT_EQ(r.current_reason, "v1 stays current: v2 is worse: 3 tags, fewer than 40");
+  EXPECT_NE(r.message.find("60 of 90 frames mapped"), std::string::npos) << r.message;
+  EXPECT_NE(r.message.find(r.current_reason), std::string::npos) << r.message;
+  EXPECT_EQ(r.quality.tags, 3u);
+  EXPECT_DOUBLE_EQ(r.quality.residual_rms_px, 0.3);
+  EXPECT_FALSE(r.quality.reconstructed);
+  EXPECT_EQ(r.previous_quality.tags, 40u);
+  EXPECT_DOUBLE_EQ(r.previous_quality.residual_rms_px, 0.2);
+  EXPECT_TRUE(r.previous_quality.reconstructed);
+  EXPECT_DOUBLE_EQ(r.coverage, 0.025);
+  // The catalogue still has version 1 (its tags, for "auto"), and the tool
+  // tracks it.
+  ASSERT_TRUE(catalog->Get("beam-a"));
+  EXPECT_EQ(catalog->Get("beam-a")->map_version, 1u);
+  EXPECT_EQ(catalog->Get("beam-a")->marker_ids, std::set<int>({1}));
+  ASSERT_TRUE(WaitUntil(
+      [&] {
+        auto p = client->Latest("drill");
+        return p && p->state == TrackingState::kOk && p->beam_id == "beam-a" &&
+               p->map_version == 1u;
+      },
+      5.0));
+
+  // Asked to replace: the flag reaches the backend, the version is current.
+  ASSERT_TRUE(client->StartMapping("drill", "beam-a").get().ok);
+  ASSERT_TRUE(WaitUntil([&] { return counters->frames > 20; }, 5.0));
+  r = client->FinishMapping("drill", -1, /*replace_current=*/true).get();
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_TRUE(counters->replace_asked);
+  EXPECT_TRUE(r.made_current);
+  EXPECT_EQ(catalog->Get("beam-a")->map_version, 2u);
   server.Stop();
 }
 

@@ -15,6 +15,7 @@
 #include "mapstore/store/tslam_import.h"
 #include "mapstore/store/version_meta.h"
 #include "server/core/atomic_file.h"
+#include "server/slam/map_quality.h"
 #include "tools/kerf/commands.h"
 
 namespace kerf::cli {
@@ -64,6 +65,18 @@ json ToJson(const BeamInfo& b) {
           {"has_mesh", b.has_mesh}};
 }
 
+json ToJson(const VersionQuality& q) {
+  return {{"tags", q.tags},
+          {"reconstructed", q.reconstructed},
+          {"residual_rms_px", q.residual_rms_px >= 0.0 ? json(q.residual_rms_px) : json()}};
+}
+
+// CheckMapResiduals' map-wide RMS, < 0 for maps without keyframes.
+double MapResidualRms(const BeamMap& map) {
+  const MapResidualCheck check = CheckMapResiduals(MapQualityOptions(), map);
+  return check.keyframes > 0 ? check.rms_px : -1.0;
+}
+
 json ToJson(const std::vector<TagConflict>& conflicts) {
   json out = json::array();
   for (const TagConflict& c : conflicts) {
@@ -103,6 +116,7 @@ struct Options {
   std::string camera;
   std::string note;
   bool no_current = false;
+  bool replace = false;
   bool refuse_conflicts = false;
   int version = 0;
   std::string output;
@@ -182,7 +196,11 @@ int RunAdd(MapStore* store, const Options& o) {
   request.tool = o.tool;
   request.camera = o.camera;
   request.note = o.note;
-  request.make_current = !o.no_current;
+  request.current = o.replace      ? CurrentPolicy::kReplace
+                    : o.no_current ? CurrentPolicy::kKeep
+                                   : CurrentPolicy::kIfNotWorse;
+  // The store compares residuals of versions that recorded one.
+  request.residual_rms_px = MapResidualRms(request.map);
   request.conflicts = o.refuse_conflicts ? ConflictPolicy::kRefuse : ConflictPolicy::kWarn;
   AddVersionResult result;
   const Status status = store->AddVersion(o.beam, request, &result);
@@ -190,10 +208,21 @@ int RunAdd(MapStore* store, const Options& o) {
   if (o.json) {
     PrintJson({{"beam_id", o.beam},
                {"version", result.version},
-               {"conflicts", ToJson(result.conflicts)}});
+               {"conflicts", ToJson(result.conflicts)},
+               {"made_current", result.made_current},
+               {"current_version", result.current_version},
+               {"previous_current", result.previous_current},
+               {"current_reason", result.current_reason},
+               {"coverage", result.coverage},
+               {"quality", ToJson(result.quality)},
+               {"previous_quality", ToJson(result.previous_quality)}});
   } else {
-    std::printf("added %s v%d (%zu markers)%s\n", o.beam.c_str(), result.version,
-                request.map.markers.size(), o.no_current ? ", not current" : "");
+    std::printf("added %s v%d (%zu markers), %s\n  %s\n", o.beam.c_str(), result.version,
+                request.map.markers.size(),
+                result.made_current
+                    ? "now current"
+                    : ("not current (v" + std::to_string(result.current_version) + " is)").c_str(),
+                result.current_reason.c_str());
   }
   WarnConflicts(o.beam, result.conflicts);
   return 0;
@@ -310,21 +339,29 @@ int RunCheck(MapStore* store, const Options& o) {
   report.problems.insert(report.problems.begin(), rebuilt.problems.begin(), rebuilt.problems.end());
   report.repairs.insert(report.repairs.begin(), rebuilt.repairs.begin(), rebuilt.repairs.end());
   CheckReport after = report;
-  if (o.repair && !report.ok()) {
+  if (o.repair && (!report.ok() || !report.leftovers.empty())) {
     if (Status s = store->Check(false, &after); !s.ok()) return Fail(s);
   }
   if (o.json) {
     PrintJson({{"ok", after.ok()},
                {"versions_checked", report.versions_checked},
                {"problems", report.problems},
+               {"leftovers", report.leftovers},
                {"repairs", report.repairs},
                {"remaining", after.problems}});
   } else {
     for (const std::string& p : report.problems) std::printf("problem: %s\n", p.c_str());
+    for (const std::string& l : report.leftovers) std::printf("leftover: %s\n", l.c_str());
     for (const std::string& r : report.repairs) std::printf("repaired: %s\n", r.c_str());
-    std::printf("%d versions checked: %s\n", report.versions_checked,
-                after.ok() ? (report.ok() ? "store is consistent" : "store repaired")
-                           : (o.repair ? "problems remain" : "problems found (run with --repair)"));
+    std::string verdict =
+        after.ok() ? (report.ok() ? "store is consistent" : "store repaired")
+                   : (o.repair ? "problems remain" : "problems found (run with --repair)");
+    if (after.ok() && !o.repair && !report.leftovers.empty()) {
+      verdict += " (" + std::to_string(report.leftovers.size()) +
+                 " leftovers of interrupted writes: never read; the next add of the beam or "
+                 "--repair removes them)";
+    }
+    std::printf("%d versions checked: %s\n", report.versions_checked, verdict.c_str());
   }
   return after.ok() ? 0 : 1;
 }
@@ -367,6 +404,11 @@ int RunMaps(int argc, char** argv) {
   add->add_option("--camera", o.camera, "camera / calibration the map was made with");
   add->add_option("--note", o.note, "free-text note");
   add->add_flag("--no-current", o.no_current, "keep the current version as it is");
+  add->add_flag("--replace", o.replace,
+                "make the new version current even when it is worse than the current one (by "
+                "default it becomes current only when at least as good: tags, coverage, mesh, "
+                "residuals)")
+      ->excludes("--no-current");
   add->add_flag("--refuse-conflicts", o.refuse_conflicts,
                 "fail when another beam already owns one of the map's ids");
   CLI::App* set_current = app.add_subcommand("set-current", "make a stored version current");
@@ -393,8 +435,13 @@ int RunMaps(int argc, char** argv) {
   owners->add_option("ids", o.ids, "tag ids")->required();
   owners->add_option("--family", o.family, "only this marker family");
   CLI::App* conflicts = app.add_subcommand("conflicts", "tag ids that two beams both use");
-  CLI::App* check = app.add_subcommand("check", "verify the store (fsck); exit 1 on problems");
-  check->add_flag("--repair", o.repair, "remove orphans, move broken versions to trash");
+  CLI::App* check = app.add_subcommand(
+      "check",
+      "verify the store (fsck); exit 1 on problems (leftovers of interrupted writes are listed, "
+      "not problems)");
+  check->add_flag("--repair", o.repair,
+                  "remove leftovers of interrupted writes, finish an interrupted rm, move broken "
+                  "versions to trash");
   check->add_flag("--rebuild", o.rebuild,
                   "first re-register beam folders the catalogue lost (after deleting a damaged "
                   "catalog.sqlite)");

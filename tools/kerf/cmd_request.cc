@@ -22,6 +22,7 @@ int RunRequest(int argc, char** argv) {
   int domain = -1;
   double wait_s = 10.0, timeout_s = -1.0;
   bool json = false;
+  bool replace = false;
   app.add_option("kind", kind, "list-beams, relocalize, start-mapping, finish-mapping, get-mesh")
       ->required()
       ->check(CLI::IsMember(
@@ -33,6 +34,10 @@ int RunRequest(int argc, char** argv) {
   app.add_option("--timeout", timeout_s,
                  "seconds to wait for the reply (default: 5, finish-mapping 180)");
   app.add_flag("--json", json, "print the reply as JSON");
+  app.add_flag("--replace", replace,
+               "finish-mapping: make the new version current even when it is worse than the "
+               "current one (by default only when at least as good: tags, coverage, mesh, "
+               "residuals; the reply says which happened and why)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -66,7 +71,7 @@ int RunRequest(int argc, char** argv) {
   if (kind == "list-beams") reply = client->ListBeams(timeout_s);
   if (kind == "relocalize") reply = client->Relocalize(tool, beam, timeout_s);
   if (kind == "start-mapping") reply = client->StartMapping(tool, beam, timeout_s);
-  if (kind == "finish-mapping") reply = client->FinishMapping(tool, timeout_s);
+  if (kind == "finish-mapping") reply = client->FinishMapping(tool, timeout_s, replace);
   if (kind == "get-mesh") reply = client->GetMesh(beam, timeout_s);
   const client::RequestResult r = reply.get();
 
@@ -78,6 +83,21 @@ int RunRequest(int argc, char** argv) {
                           {"beam_id", r.beam_id},
                           {"map_version", r.map_version},
                           {"mesh_error", r.mesh_error}};
+    if (kind == "finish-mapping" && r.ok) {
+      auto quality = [](const client::RequestResult::Quality& q) {
+        return nlohmann::json{
+            {"tags", q.tags},
+            {"residual_rms_px",
+             q.residual_rms_px >= 0 ? nlohmann::json(q.residual_rms_px) : nlohmann::json()},
+            {"reconstructed", q.reconstructed}};
+      };
+      out["made_current"] = r.made_current;
+      out["current_version"] = r.current_version;
+      out["current_reason"] = r.current_reason;
+      out["quality"] = quality(r.quality);
+      out["previous_quality"] = quality(r.previous_quality);
+      out["coverage"] = r.coverage;
+    }
     nlohmann::json beams = nlohmann::json::array();
     for (const client::BeamInfo& b : r.beams) {
       beams.push_back({{"beam_id", b.beam_id},
@@ -94,6 +114,10 @@ int RunRequest(int argc, char** argv) {
                 r.message.empty() ? "" : " - ", r.message.c_str());
     if (!r.beam_id.empty()) std::printf(" (beam %s v%u)", r.beam_id.c_str(), r.map_version);
     std::printf("\n");
+    if (kind == "finish-mapping" && r.ok) {
+      std::printf("  %s: current is v%u%s\n", r.beam_id.c_str(), r.current_version,
+                  r.made_current ? " (the new version)" : " (the new version was kept as history)");
+    }
     for (const client::BeamInfo& b : r.beams) {
       std::printf("  %-16s v%-3u %-10s %4u markers %6u triangles\n", b.beam_id.c_str(),
                   b.map_version, b.family.c_str(), b.num_markers, b.num_triangles);

@@ -1,9 +1,5 @@
 #include "server/service/engine/mapping_engine.h"
 
-#include <sys/resource.h>
-#include <sys/syscall.h>
-#include <unistd.h>
-
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -17,14 +13,13 @@
 
 #include "mapstore/store/map_store.h"
 #include "server/markers/marker_detector.h"
-#include "server/service/bounded_queue.h"
+#include "server/service/engine/mapping_frame_selection.h"
+#include "server/slam/map_quality.h"
 #include "server/slam/mapping_detection.h"
 #include "server/slam/segmented_map_builder.h"
 
 namespace kerf::service {
 namespace {
-
-constexpr int kMappingNice = 10;
 
 std::string JsonEscape(const std::string& s) {
   std::string out;
@@ -63,7 +58,7 @@ class EngineMappingSession : public MappingSession {
         tool_(tool),
         detector_(std::move(detector)),
         builder_(tool.camera, options),
-        queue_(engine_.queue_frames) {
+        selection_(engine_.queue_frames) {
     worker_ = std::thread([this] { WorkLoop(); });
   }
 
@@ -74,12 +69,17 @@ class EngineMappingSession : public MappingSession {
     StopWorker();
   }
 
-  void AddFrame(const Frame& frame) override { queue_.Push(frame); }
+  void AddFrame(const Frame& frame) override { selection_.Push(frame); }
 
-  Status Finish(BeamRecord* record, std::string* mesh_error) override {
-    mesh_error->clear();
+  Status Finish(const FinishMappingOptions& finish, BeamRecord* record,
+                FinishMappingResult* result) override {
+    *result = FinishMappingResult();
     StopWorker();
-    const uint64_t dropped = queue_.dropped();
+    const uint64_t dropped = selection_.left_out();
+    const uint64_t received = selection_.received();
+    result->frames_received = received;
+    result->frames_mapped = static_cast<uint64_t>(frames_);
+    result->frames_skipped = dropped;
     const std::string what = "mapping beam '" + beam_id_ + "' with " + tool_id_;
     if (frames_ == 0) {
       if (wrong_size_ > 0) {
@@ -118,12 +118,16 @@ class EngineMappingSession : public MappingSession {
       add.report_json =
           "{\"ok\": false, \"error\": \"" + JsonEscape(reconstruction_failure) + "\"}";
     }
+    const MapResidualCheck residuals = CheckMapResiduals(MapQualityOptions(), map);
+    add.residual_rms_px = residuals.keyframes > 0 ? residuals.rms_px : -1.0;
+    add.current = finish.replace_current ? CurrentPolicy::kReplace : CurrentPolicy::kIfNotWorse;
     add.map = map;
     add.mesh = mesh;
     add.tool = "kerfd";
     add.camera = tool_id_;
-    add.note = "mapped by " + tool_id_ + ": " + std::to_string(frames_) + " frames, " +
-               std::to_string(dropped) + " dropped; " + report.Summary();
+    add.note = "mapped by " + tool_id_ + ": " + std::to_string(received) + " frames received, " +
+               std::to_string(frames_) + " mapped, " + std::to_string(dropped) + " left out; " +
+               report.Summary();
     if (!reconstruction_failure.empty()) add.note += "; no mesh: " + reconstruction_failure;
 
     std::unique_ptr<MapStore> store;
@@ -137,7 +141,17 @@ class EngineMappingSession : public MappingSession {
 
     record->beam_id = beam_id_;
     record->map_version = static_cast<uint32_t>(added.version);  // the store's numbering
-    *mesh_error = reconstruction_failure;
+    result->mesh_error = reconstruction_failure;
+    result->made_current = added.made_current;
+    result->current_version = static_cast<uint32_t>(added.current_version);
+    result->current_reason = added.current_reason;
+    result->tags = static_cast<uint32_t>(added.quality.tags);
+    result->previous_tags = static_cast<uint32_t>(added.previous_quality.tags);
+    result->coverage = added.coverage;
+    result->residual_rms_px = added.quality.residual_rms_px;
+    result->previous_residual_rms_px = added.previous_quality.residual_rms_px;
+    result->reconstructed = added.quality.reconstructed;
+    result->previous_reconstructed = added.previous_quality.reconstructed;
     record->family = map.family;
     record->tag_size = map.tag_size;
     record->marker_ids.clear();
@@ -147,15 +161,18 @@ class EngineMappingSession : public MappingSession {
 
     std::string message = what + ": store version " + std::to_string(added.version) + ", " +
                           std::to_string(map.markers.size()) + " markers, " +
-                          std::to_string(frames_) + " frames (" + std::to_string(dropped) +
-                          " dropped)";
+                          std::to_string(received) + " frames received, " +
+                          std::to_string(frames_) + " mapped (" + std::to_string(dropped) +
+                          " left out); " + added.current_reason;
     if (!added.conflicts.empty()) {
       message += ", " + std::to_string(added.conflicts.size()) + " tag ids shared with other beams";
     }
-    if (reconstruction_failure.empty()) {
+    if (reconstruction_failure.empty() && added.made_current) {
       Log(6, message);
     } else {
-      Log(4, message + "; stored without a mesh: " + reconstruction_failure);
+      Log(4, message + (reconstruction_failure.empty()
+                            ? ""
+                            : "; stored without a mesh: " + reconstruction_failure));
     }
     return Status::Ok();
   }
@@ -167,18 +184,18 @@ class EngineMappingSession : public MappingSession {
 
   void StopWorker() {
     closing_ = true;
-    queue_.Close();
+    selection_.Close();
     if (worker_.joinable()) worker_.join();
   }
 
   // Drains the queue until it is closed and empty.
   void WorkLoop() {
     // Below the tool pipelines: on a small machine a mapping session must
-    // take the CPU the trackers leave, not delay their poses (Linux: the
-    // nice value is per thread).
-    setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), kMappingNice);
+    // take the CPU the trackers leave, not delay their poses.
+    const Status priority = SetCurrentThreadPriority(engine_.worker_priority);
+    if (!priority.ok()) Log(4, "mapping worker of " + tool_id_ + ": " + priority.message());
     while (true) {
-      std::optional<Frame> frame = queue_.Pop(std::chrono::milliseconds(100));
+      std::optional<Frame> frame = selection_.Pop(std::chrono::milliseconds(100));
       if (abandon_) return;
       if (!frame) {
         if (closing_) return;  // closed and drained
@@ -214,7 +231,8 @@ class EngineMappingSession : public MappingSession {
   MappingDetection detection_{detector_.get(),
                               MappingDetectionOptions()};  // ROI between full searches
   SegmentedMapBuilder builder_;  // worker thread, then Finish() after the join
-  BoundedQueue<Frame> queue_;    // drops the oldest frame when the worker falls behind
+  // Leaves out the frames that add the least view when the worker falls behind.
+  MappingFrameSelection selection_;
   std::atomic<bool> closing_{false};
   std::atomic<bool> abandon_{false};
   std::thread worker_;

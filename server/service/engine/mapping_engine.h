@@ -5,12 +5,20 @@
 //
 // Threads: AddFrame() runs on the tool's pipeline thread (under the tool's
 // lock), so it only queues the frame (the image is shared, not copied) into
-// a bounded queue (drop-oldest, kMappingQueueFrames). Each session has one
-// worker thread that detects the markers and feeds the builder (local BAs
-// included). Finish() closes the queue, waits until the worker has drained
-// it, then runs the global BA, the reconstruction and the store write on the
-// caller's thread (the service's mapping worker). Frames dropped because the
-// worker fell behind are counted and written into the version's note.
+// the session's frame selection (mapping_frame_selection.h: bounded,
+// kMappingQueueFrames; when the worker falls behind it leaves out the frames
+// that add the least view, not the oldest). Each session has one worker
+// thread that detects the markers and feeds the builder (local BAs
+// included), below the tools' pipelines (thread_priority.h). Finish() closes
+// the selection, waits until the worker has drained it, then runs the global
+// BA, the reconstruction and the store write on the caller's thread (the
+// service's mapping worker). Frames received, mapped and left out are
+// counted, written into the version's note and replied.
+//
+// The new version becomes current only when it is at least as good as the
+// beam's current one (mapstore/store/version_quality.h), unless the finish
+// request says replace; the map's residual RMS (CheckMapResiduals) is
+// recorded for that comparison.
 //
 // Reconstruction is injected (MeshReconstructor) so this library does not
 // depend on the CGAL-backed kerf_reconstruct; without one, maps are stored
@@ -31,10 +39,13 @@
 #include "server/core/camera.h"
 #include "server/core/triangle_mesh.h"
 #include "server/service/mapping_backend.h"
+#include "server/service/thread_priority.h"
 
 namespace kerf::service {
 
-inline constexpr size_t kMappingQueueFrames = 32;
+// Frames waiting for the mapping worker. Memory: a live camera's frames are
+// its own (64 x 1280x720x3 = 177 MB at most); preloaded replays share theirs.
+inline constexpr size_t kMappingQueueFrames = 64;
 
 // Builds the mesh of a finished map. Returns an error when the beam could not
 // be reconstructed; `report_json` (a JSON document) is filled either way when
@@ -57,6 +68,8 @@ struct MappingEngineOptions {
   // `kerf map`: they carry tracking over stretches without tags and are
   // saved with the map. kerfd.yaml: `mapping_keypoints`.
   bool keypoints = true;
+  // The sessions' workers run below the tools' pipelines (thread_priority.h).
+  ThreadPriority worker_priority{5, true};
   std::function<void(int level, const std::string& message)> log;  // may be empty
 };
 

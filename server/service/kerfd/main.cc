@@ -90,6 +90,9 @@ int Run(int argc, char** argv) {
   mapping_options.log = log;
   mapping_options.keypoints = config.mapping_keypoints;
   mapping_options.reconstruct = ReconstructMappedBeam;
+  const ThreadPriority mapping_priority{config.mapping_nice, true};
+  mapping_options.worker_priority = mapping_priority;
+  mapping_options.queue_frames = static_cast<size_t>(config.mapping_queue);
   auto mapping = std::make_shared<MappingEngine>(mapping_options);
   auto images = [&store_root, &mapping](const ToolConfig& t, ToolSpec* spec) -> kerf::Status {
     if (t.calibration.empty())
@@ -113,6 +116,7 @@ int Run(int argc, char** argv) {
       logger.Log(3, config_path + ": " + s.message());
       return 2;
     }
+    spec.session.priority.nice = config.tool_nice;
     specs.push_back(std::move(spec));
   }
   if (check_only) {
@@ -151,6 +155,7 @@ int Run(int argc, char** argv) {
   options.dds.ros2 = config.ros2;
   options.status_period_s = config.status_period_s;
   options.version = KERF_VERSION;
+  options.mapping_priority = mapping_priority;
   // Without a store or image tools there is nothing to map with: mapping
   // requests then get REPLY_NOT_AVAILABLE with a message saying so.
   PoseService service(options, catalog, mapping->num_tools() > 0 ? mapping : nullptr, log);
