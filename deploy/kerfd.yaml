@@ -35,6 +35,24 @@ status_period_s: 1.0
 # and are saved with the map. false = markers only (less CPU per frame).
 mapping_keypoints: true
 
+# Thread priorities (docs/protocol.md, "Under load"): the tools' capture and
+# processing threads first, live mapping and map finishing below them.
+scheduling:
+  # nice of the tools' threads; a negative value needs CAP_SYS_NICE or
+  # RLIMIT_NICE (deploy/systemd/kerfd.service sets LimitNICE=-5). Refused:
+  # they run at 0 and the log says so.
+  tool_nice: -5
+  # SCHED_RR priority of the tools' threads (0: off). Ahead of everything
+  # else on the machine, whatever its load; needs CAP_SYS_NICE or
+  # RLIMIT_RTPRIO (systemd: LimitRTPRIO=1).
+  tool_realtime: 0
+  # Mapping sessions and map finishing: SCHED_BATCH at this nice (>= tool_nice).
+  mapping_nice: 5
+  # Frames waiting for a live mapping session; when it falls behind, the ones
+  # that add the least view are left out. Memory: a live 1280x720 camera's
+  # frames are 2.8 MB each.
+  mapping_queue: 64
+
 tools:
   # One pipeline (capture -> detect -> track -> publish) per tool, each on
   # its own threads.

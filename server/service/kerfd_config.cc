@@ -100,8 +100,13 @@ Status ParseKerfdConfig(const std::string& text, const std::string& name,
   if (const YAML::Node sched = root["scheduling"]) {
     const std::string where = top + "scheduling.";
     if (!sched.IsMap()) return Status::Error(top + "scheduling: expected a mapping");
-    KERF_RETURN_IF_ERROR(CheckKeys(sched, {"tool_nice", "mapping_nice", "mapping_queue"}, where));
+    KERF_RETURN_IF_ERROR(
+        CheckKeys(sched, {"tool_nice", "tool_realtime", "mapping_nice", "mapping_queue"}, where));
     KERF_RETURN_IF_ERROR(Get(sched, "tool_nice", where, &c->tool_nice));
+    KERF_RETURN_IF_ERROR(Get(sched, "tool_realtime", where, &c->tool_realtime));
+    if (c->tool_realtime < 0 || c->tool_realtime > 99) {
+      return Status::Error(where + "tool_realtime: must be 0 (off) or a SCHED_RR priority 1..99");
+    }
     KERF_RETURN_IF_ERROR(Get(sched, "mapping_nice", where, &c->mapping_nice));
     KERF_RETURN_IF_ERROR(Get(sched, "mapping_queue", where, &c->mapping_queue));
     for (const auto& [key, nice] : {std::pair<const char*, int>{"tool_nice", c->tool_nice},

@@ -43,6 +43,7 @@ struct KerfdConfig {
   // they stay at 0 and the log says so), mapping sessions and map finishing
   // below them as SCHED_BATCH; frames waiting for a live mapping session.
   int tool_nice = -5;
+  int tool_realtime = 0;  // SCHED_RR priority of the tools' threads (0: off)
   int mapping_nice = 5;
   int mapping_queue = 64;
   std::vector<ToolConfig> tools;

@@ -34,7 +34,7 @@ struct PoseServiceOptions {
   std::string version = "0.1.0";
   // The thread that finishes maps (global BA, mesh): below the tools
   // (thread_priority.h).
-  ThreadPriority mapping_priority{5, true};
+  ThreadPriority mapping_priority{5, true, 0};
 };
 
 struct ToolSpec {

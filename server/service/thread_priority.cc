@@ -14,11 +14,26 @@ namespace kerf::service {
 
 Status ThreadPriority::Check() const {
   if (nice < -20 || nice > 19) return Status::Error("nice must be in -20..19");
+  if (realtime < 0 || realtime > 99) return Status::Error("realtime must be in 0..99");
+  if (realtime > 0 && batch) return Status::Error("realtime and batch exclude each other");
   return Status::Ok();
 }
 
 Status SetCurrentThreadPriority(const ThreadPriority& priority) {
   KERF_RETURN_IF_ERROR(priority.Check());
+  if (priority.realtime > 0) {
+    sched_param param{};
+    param.sched_priority = priority.realtime;
+    const int error = pthread_setschedparam(pthread_self(), SCHED_RR, &param);
+    if (error == 0) return Status::Ok();
+    // Fall through to the nice value, and say why.
+    const Status nice = SetCurrentThreadPriority(ThreadPriority{priority.nice, false, 0});
+    return Status::Error(
+        "SCHED_RR " + std::to_string(priority.realtime) + " refused: " + std::strerror(error) +
+        " (needs CAP_SYS_NICE or RLIMIT_RTPRIO; under systemd: LimitRTPRIO=" +
+        std::to_string(priority.realtime) + "); " +
+        (nice.ok() ? "running at nice " + std::to_string(priority.nice) : nice.message()));
+  }
   if (priority.batch) {
     sched_param param{};
     param.sched_priority = 0;

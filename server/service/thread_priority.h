@@ -21,6 +21,11 @@ namespace kerf::service {
 struct ThreadPriority {
   int nice = 0;        // -20 (first) .. 19 (last)
   bool batch = false;  // SCHED_BATCH: CPU-bound, never preempts on wakeup
+  // SCHED_RR at this priority (1..99; 0: off): ahead of every normal thread
+  // on the machine, whatever its load (the kernel keeps 5 % of each second
+  // for normal threads: sched_rt_runtime_us). Needs CAP_SYS_NICE or
+  // RLIMIT_RTPRIO (systemd: LimitRTPRIO=N). Refused: the nice value applies.
+  int realtime = 0;
 
   Status Check() const;
 };

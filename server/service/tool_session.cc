@@ -56,7 +56,9 @@ void ToolSession::SetCamera(int state, const std::string& message) {
 }
 
 void ToolSession::ApplyPriority(const char* thread) {
-  if (options_.priority.nice == 0 && !options_.priority.batch) return;
+  if (options_.priority.nice == 0 && !options_.priority.batch && options_.priority.realtime == 0) {
+    return;
+  }
   const Status s = SetCurrentThreadPriority(options_.priority);
   if (!s.ok()) log_(4, "tool " + options_.tool_id + ": " + thread + " thread: " + s.message());
 }

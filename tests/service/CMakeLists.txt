@@ -69,3 +69,10 @@ kerf_test(mapping_engine_test SOURCES mapping_engine_test.cc
 kerf_test(live_load_test SOURCES live_load_test.cc
   LIBS kerf_service_engine kerf_synth kerf_reconstruct kerf_slam kerf_mapstore kerf_client kerf_idl
   LABEL integration TIMEOUT 400)
+
+# Clients across kerfd restarts and camera faults (#13 "Seen" 6): the SDK and
+# kerf watch resume after an outage longer than the liveliness lease, watch
+# --status shows camera faults, beam: B tools name B's version from the start.
+kerf_test(client_resume_test SOURCES loopback_env.cc client_resume_test.cc
+  LIBS kerf_client kerf_service kerf_mapstore LABEL integration TIMEOUT 120)
+add_dependencies(client_resume_test kerfd kerf)

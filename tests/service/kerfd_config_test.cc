@@ -75,6 +75,37 @@ TEST(KerfdConfigTest, ErrorsNameTheField) {
   }
 }
 
+TEST(KerfdConfigTest, SchedulingIsParsedAndChecked) {
+  KerfdConfig c;
+  ASSERT_TRUE(Parse("tools:\n  - {tool_id: a, source: orbit}\n", &c).ok());
+  EXPECT_EQ(c.tool_nice, -5);  // the defaults: tools first, mapping below
+  EXPECT_EQ(c.mapping_nice, 5);
+  EXPECT_EQ(c.tool_realtime, 0);
+  EXPECT_EQ(c.mapping_queue, 64);
+  ASSERT_TRUE(Parse("scheduling: {tool_nice: 0, tool_realtime: 2, mapping_nice: 10, "
+                    "mapping_queue: 128}\ntools:\n  - {tool_id: a, source: orbit}\n",
+                    &c)
+                  .ok());
+  EXPECT_EQ(c.tool_nice, 0);
+  EXPECT_EQ(c.tool_realtime, 2);
+  EXPECT_EQ(c.mapping_nice, 10);
+  EXPECT_EQ(c.mapping_queue, 128);
+  const std::pair<const char*, const char*> bad[] = {
+      {"scheduling: {tool_nice: -30}", "scheduling.tool_nice: must be -20..19"},
+      {"scheduling: {tool_nice: 0, mapping_nice: -3}", "scheduling.mapping_nice: must be >="},
+      {"scheduling: {mapping_queue: 1}", "scheduling.mapping_queue: must be 3..4096"},
+      {"scheduling: {tool_realtime: 200}", "scheduling.tool_realtime"},
+      {"scheduling: {policy: fifo}", "scheduling.policy: unknown key"},
+      {"scheduling: 3", "scheduling: expected a mapping"},
+  };
+  for (const auto& [yaml, expected] : bad) {
+    KerfdConfig d;
+    const Status s = Parse(std::string(yaml) + "\ntools:\n  - {tool_id: a, source: orbit}\n", &d);
+    ASSERT_FALSE(s.ok()) << yaml;
+    EXPECT_NE(s.message().find(expected), std::string::npos) << s.message();
+  }
+}
+
 TEST(KerfdConfigTest, LiveMappingKeypointsCanBeTurnedOff) {
   KerfdConfig c;
   ASSERT_TRUE(Parse("tools:\n  - {tool_id: a, source: orbit}\n", &c).ok());

@@ -78,12 +78,12 @@ TEST(ThreadPriority, NiceIsPerThread) {
   const int before = getpriority(PRIO_PROCESS, tid());
   const int lower = std::min(before + 3, 19);  // lowering needs no privilege
   std::thread t([&] {
-    ASSERT_TRUE(SetCurrentThreadPriority(ThreadPriority{lower, true}).ok());
+    ASSERT_TRUE(SetCurrentThreadPriority(ThreadPriority{lower, true, 0}).ok());
     EXPECT_EQ(getpriority(PRIO_PROCESS, tid()), lower);
   });
   t.join();
   EXPECT_EQ(getpriority(PRIO_PROCESS, tid()), before);  // the calling thread is untouched
-  EXPECT_FALSE(SetCurrentThreadPriority(ThreadPriority{25, false}).ok());
+  EXPECT_FALSE(SetCurrentThreadPriority(ThreadPriority{25, false, 0}).ok());
 }
 
 }  // namespace

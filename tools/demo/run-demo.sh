@@ -21,11 +21,16 @@
 #   usage: tools/demo/run-demo.sh [BUILD_DIR]      (default build/release)
 #   KERF_DEMO_OUT     output folder (default out/demo)
 #   KERF_DEMO_STREAM  seconds of live streaming (default 12)
+#   KERF_DEMO_HOG     CPU hogs beside the live phase (step 6; default 0): that
+#                     many busy processes at nice 0 (stress-ng --cpu N when
+#                     installed), bounded by a timeout and stopped with the
+#                     step - the demo must pass with them (#13, "Under load")
 set -euo pipefail
 
 BUILD=${1:-build/release}
 OUT=${KERF_DEMO_OUT:-out/demo}
 STREAM_S=${KERF_DEMO_STREAM:-12}
+HOGS=${KERF_DEMO_HOG:-0}
 HERE=$(cd "$(dirname "$0")/../.." && pwd)
 KERF="$BUILD/tools/kerf/kerf"
 KERFD="$BUILD/server/service/kerfd/kerfd"
@@ -144,15 +149,44 @@ EOF
   kerfd_tool saw saw 30 auto
   kerfd_tool mapper mapping 15 '""' # no beam: it maps one on request
 } >"$OUT/kerfd.yaml"
-"$KERFD" --config "$OUT/kerfd.yaml" --run-for $((STREAM_S + 120)) >"$LOG/kerfd.log" 2>&1 &
+# Bounded CPU hogs beside the live phase (KERF_DEMO_HOG): they stop by
+# themselves after the step's longest possible run, and when the step ends.
+HOG_PIDS=()
+HOG_S=$((STREAM_S + 600))
+start_hogs() {
+  [[ $HOGS -gt 0 ]] || return 0
+  if command -v stress-ng >/dev/null; then
+    stress-ng --cpu "$HOGS" --timeout "${HOG_S}s" --quiet >"$LOG/hogs.log" 2>&1 &
+    HOG_PIDS+=($!)
+  else
+    for _ in $(seq "$HOGS"); do
+      timeout "$HOG_S" sh -c 'while :; do :; done' &
+      HOG_PIDS+=($!)
+    done
+  fi
+  echo "  $HOGS CPU hogs beside kerfd (at most ${HOG_S} s), load average $(cut -d' ' -f1-3 /proc/loadavg)"
+}
+stop_hogs() {
+  [[ ${#HOG_PIDS[@]} -gt 0 ]] || return 0
+  kill "${HOG_PIDS[@]}" 2>/dev/null || true
+  wait "${HOG_PIDS[@]}" 2>/dev/null || true
+  HOG_PIDS=()
+}
+start_hogs
+# --run-for is only a ceiling (the demo stops kerfd itself): a loaded machine
+# takes minutes to map and reconstruct.
+"$KERFD" --config "$OUT/kerfd.yaml" --run-for $((STREAM_S + 600)) >"$LOG/kerfd.log" 2>&1 &
 KERFD_PID=$!
-trap 'kill $KERFD_PID 2>/dev/null || true' EXIT
+trap 'kill $KERFD_PID 2>/dev/null || true; stop_hogs' EXIT
 request() {  # request KIND ARGS...: one request; its reply goes to requests.txt
-  if ! "$KERF" request "$@" --domain "$DOMAIN" --wait 15 >>"$OUT/requests.txt" 2>>"$LOG/requests.log"; then
-    tail -n 1 "$OUT/requests.txt" >&2
+  local reply
+  if ! reply=$("$KERF" request "$@" --domain "$DOMAIN" --wait 15 2>>"$LOG/requests.log"); then
+    echo "$reply" >>"$OUT/requests.txt"
+    echo "$reply" >&2
     fail "kerf request $* (see $LOG/requests.log, $LOG/kerfd.log)"
   fi
-  tail -n 1 "$OUT/requests.txt" | sed 's/^/  /'
+  echo "$reply" >>"$OUT/requests.txt"
+  echo "$reply" | sed 's/^/  /'
 }
 wait_poses() {  # wait_poses TOOL N SECONDS: until TOOL has published N more poses
   "$KERF" watch --domain "$DOMAIN" --tool "$1" --count "$2" --duration "$3" --wait 15 \
@@ -176,12 +210,16 @@ request relocalize --tool saw --beam auto
 "$MONITOR" --domain "$DOMAIN" --wait 15 --duration "$STREAM_S" --fps 15 --video "$OUT/monitor.mp4" \
   --last "$OUT/monitor.png" --view "$OUT/monitor-view.json" >"$LOG/monitor.log" 2>&1 &
 MONITOR_PID=$!
-"$KERF" watch --domain "$DOMAIN" --wait 15 --duration "$STREAM_S" >"$OUT/watch.txt" 2>"$LOG/watch.log" ||
-  fail "kerf watch (see $LOG/watch.log, $LOG/kerfd.log)"
+"$KERF" watch --domain "$DOMAIN" --wait 15 --duration "$STREAM_S" --status --give-up 10 \
+  >"$OUT/watch.txt" 2>"$LOG/watch.log" || fail "kerf watch (see $LOG/watch.log, $LOG/kerfd.log)"
 wait $MONITOR_PID || fail "kerf-monitor (see $LOG/monitor.log)"
 tail -n 1 "$LOG/monitor.log" | sed 's/^/  /'
+# The server's own view of the stream: does the machine keep up?
+grep '^status ' "$LOG/watch.log" | tail -n 4 | sed 's/^/  /' || true
+[[ $HOGS -gt 0 ]] && echo "  load average with $HOGS hogs: $(cut -d' ' -f1-3 /proc/loadavg)"
 kill -TERM $KERFD_PID 2>/dev/null || true
 wait $KERFD_PID || fail "kerfd did not shut down cleanly (see $LOG/kerfd.log)"
+stop_hogs
 trap - EXIT
 
 step "7/7 summary"
@@ -258,6 +296,9 @@ for tool in ("drill", "saw"):
           f"vs ground truth pos {live['mean']:.3f} mm (max {live['max']:.3f}), rot {live_rot['mean']:.3f} deg")
 print("requests     : " + "; ".join(l.strip() for l in open(os.path.join(out, "requests.txt"))
                                   if l.strip() and not l.startswith(" ")))
+finish = [l.strip() for l in open(os.path.join(out, "requests.txt")) if l.startswith("finish-mapping")]
+if finish:
+    print("live map     : " + finish[-1].split(" - ", 1)[-1])
 print(f"wrote        : mesh {out}/beam.ply (picture {out}/beam.png); store {out}/store (kerfd's mapped version too)")
 print(f"               overlay videos (kerf track --overlay) {out}/drill-overlay.mp4, {out}/saw-overlay.mp4")
 print(f"               monitor (kerf-monitor: beam contours + tool cameras, 3D view) {out}/monitor.mp4, "

@@ -69,7 +69,7 @@ struct MappingEngineOptions {
   // saved with the map. kerfd.yaml: `mapping_keypoints`.
   bool keypoints = true;
   // The sessions' workers run below the tools' pipelines (thread_priority.h).
-  ThreadPriority worker_priority{5, true};
+  ThreadPriority worker_priority{5, true, 0};
   std::function<void(int level, const std::string& message)> log;  // may be empty
 };
 

@@ -90,7 +90,7 @@ int Run(int argc, char** argv) {
   mapping_options.log = log;
   mapping_options.keypoints = config.mapping_keypoints;
   mapping_options.reconstruct = ReconstructMappedBeam;
-  const ThreadPriority mapping_priority{config.mapping_nice, true};
+  const ThreadPriority mapping_priority{config.mapping_nice, true, 0};
   mapping_options.worker_priority = mapping_priority;
   mapping_options.queue_frames = static_cast<size_t>(config.mapping_queue);
   auto mapping = std::make_shared<MappingEngine>(mapping_options);
@@ -120,6 +120,7 @@ int Run(int argc, char** argv) {
       return 2;
     }
     spec.session.priority.nice = config.tool_nice;
+    spec.session.priority.realtime = config.tool_realtime;
     specs.push_back(std::move(spec));
   }
   if (check_only) {
