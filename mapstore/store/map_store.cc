@@ -270,6 +270,7 @@ Status MapStore::AddVersion(const std::string& beam_id, const AddVersionRequest&
     if (ec) status = Status::Error(BeamDir(beam_id) + ": cannot create: " + ec.message());
   }
   if (status.ok()) status = FsyncDirectory((fs::path(root_) / "beams").string());
+  FaultPoint("add:beam_folder");  // a new beam's folder exists, still empty
   if (status.ok()) status = internal::RenameDurably(stage, target);
   if (!status.ok()) {
     cleanup_stage();

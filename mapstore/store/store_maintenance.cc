@@ -170,9 +170,10 @@ Status MapStore::CheckBeamFolder(const std::string& beam_id, bool repair, CheckR
     for (const auto& entry : fs::directory_iterator(beam_dir, ec)) {
       found.push_back(ParseVersionDirName(entry.path().filename().string()));
     }
-    // A killed first add leaves exactly its version 1; anything else in an
-    // uncatalogued folder is a catalogue that lost the beam.
-    const bool first_add = found == std::vector<int>{1};
+    // A killed first add leaves an empty folder (killed before it made its
+    // version's) or exactly its version 1; anything else in an uncatalogued
+    // folder is a catalogue that lost the beam.
+    const bool first_add = found.empty() || found == std::vector<int>{1};
     const std::string what = "beam folder " + beam_dir.string() + " is not in the catalogue";
     if (first_add) {
       report->leftovers.push_back(what + ": the first add of '" + beam_id +

@@ -210,6 +210,21 @@ TEST(StoreCrash, KillDuringFirstAddRmAndGc) {
   KillChildAt(root, "add:renamed", [&](MapStore* s) { add(s, "new", 1); });
   ExpectConsistent(store.get(), "after a killed first add", /*allow_orphans=*/true);
   BeamInfo info;
+  // ... or before its version is in the folder: an empty uncatalogued folder
+  // is a leftover of that add too, not a lost catalogue (a loaded machine's
+  // random kills land there).
+  KillChildAt(root, "add:beam_folder", [&](MapStore* s) { add(s, "virgin", 1); });
+  ExpectConsistent(store.get(), "after a first add killed before its version folder",
+                   /*allow_orphans=*/true);
+  {
+    CheckReport report;
+    ASSERT_TRUE(store->Check(false, &report).ok());
+    EXPECT_TRUE(report.ok()) << report.problems[0];
+    EXPECT_EQ(report.leftovers.size(), 3u);  // new: its version 1; virgin: its folder, its staging
+  }
+  ASSERT_TRUE(add(store.get(), "virgin", 2));
+  ASSERT_TRUE(store->GetBeam("virgin", &info, nullptr).ok());
+  EXPECT_EQ(info.current_version, 1);
   EXPECT_FALSE(store->GetBeam("new", &info, nullptr).ok());
   ASSERT_TRUE(add(store.get(), "new", 2));  // works, starts at version 1
   ASSERT_TRUE(store->GetBeam("new", &info, nullptr).ok());
