@@ -64,6 +64,13 @@ def orbit_tool(tool, fps=30, radius=0.5):
 class Kerfd:
     """kerfd with the web view on 127.0.0.1 (a free port), killed on exit."""
 
+    # The tools' threads at nice 0, as the page's: kerfd's default (nice -5,
+    # granted to root) puts them ahead of everything else on purpose
+    # (docs/protocol.md, "Under load"), so on a machine whose cores are
+    # already saturated a browser on the same machine gets a few poses a
+    # second. These tests check what the page shows, not that trade-off.
+    SCHEDULING = "scheduling: {tool_nice: 0}\n"
+
     def __init__(self, workdir, domain, tools_yaml, store="", web_extra="", status_period=0.5):
         self.workdir = workdir
         self.domain = domain
@@ -74,7 +81,7 @@ class Kerfd:
         with open(self.config, "w") as f:
             f.write(f"server_id: kerfd-web-test\nlog_level: info\nstatus_period_s: {status_period}\n"
                     f"dds: {{domain: {domain}, config: '{os.path.abspath(LOOPBACK_XML)}'}}\n"
-                    f"ros2: false\n" + (f"store: '{store}'\n" if store else "") + web +
+                    f"ros2: false\n" + self.SCHEDULING + (f"store: '{store}'\n" if store else "") + web +
                     "tools:\n" + tools_yaml)
         self.proc = None
         self.url = None
