@@ -19,6 +19,7 @@
 
 #include "server/core/camera.h"
 #include "server/core/geometry.h"
+#include "server/slam/residuals/corner_error.h"
 
 namespace kerf::slam_internal {
 
@@ -170,17 +171,6 @@ inline ceres::ResidualBlockId AddPointResidual(ceres::Problem* problem, const Ca
                                   : new ceres::AutoDiffCostFunction<PointCost<12>, 2, 12, 7, 3>(
                                         new PointCost<12>(camera.model, observed, sigma));
   return problem->AddResidualBlock(cost, loss, params, camera_from_beam, point);
-}
-
-// Reprojection error (pixels) of one corner, double precision, no Ceres.
-inline bool CornerError(const Camera& camera, const Rigid3d& T_camera_beam,
-                        const Eigen::Vector3d& corner_beam, const Eigen::Vector2d& observed,
-                        double* error) {
-  const Eigen::Vector3d p = T_camera_beam * corner_beam;
-  double px[2];
-  if (!ProjectWithModel(camera.model, camera.params.data(), p.data(), px)) return false;
-  *error = (Eigen::Vector2d(px[0], px[1]) - observed).norm();
-  return true;
 }
 
 }  // namespace kerf::slam_internal

@@ -7,7 +7,7 @@ set(kerf_light_commands cmd_maps.cc)
 add_library(kerf_cli_light STATIC ${kerf_light_commands} version_text.cc engine_exec.cc)
 target_include_directories(kerf_cli_light PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(kerf_cli_light
-  PUBLIC kerf_mapstore kerf_tslam_io CLI11::CLI11 nlohmann_json::nlohmann_json
+  PUBLIC kerf_mapstore kerf_tslam_io kerf_map_residuals CLI11::CLI11 nlohmann_json::nlohmann_json
   PRIVATE kerf_version kerf_warnings)
 file(RELATIVE_PATH kerf_engine_relative ${CMAKE_INSTALL_FULL_BINDIR}
      ${CMAKE_INSTALL_FULL_LIBEXECDIR}/kerf/kerf-engine)
