@@ -52,12 +52,16 @@ BeamInfo ToInfo(const kerf_BeamInfo& s) {
 
 struct Pending {
   int32_t kind = 0;
-  uint32_t flags = 0;
   std::string tool_id;
   std::string beam_id;
   Steady::time_point deadline;
   bool sent = false;
   bool awaiting_mesh = false;
+  // A finish mapping's reply came before its kerf/mapping_result: resolved
+  // when that arrives, or without it at result_deadline (a protocol 2 kerfd
+  // sends none; its reply message says the decision).
+  bool awaiting_result = false;
+  Steady::time_point result_deadline;
   RequestResult result;
   std::promise<RequestResult> promise;
 };
@@ -124,6 +128,12 @@ class ClientImpl final : public Client {
         {&kerf_ServerStatus_desc, wire::kStatusTopic, wire::StatusQos(Endpoint::kReader),
          [](dds_entity_t r, void* a) { static_cast<ClientImpl*>(a)->OnStatusData(r); },
          &status_reader_},
+        {&kerf_LoadStatus_desc, wire::kLoadTopic, wire::BeamInfoQos(Endpoint::kReader),
+         [](dds_entity_t r, void* a) { static_cast<ClientImpl*>(a)->OnLoadData(r); },
+         &load_reader_},
+        {&kerf_MappingResult_desc, wire::kMappingResultTopic, wire::ReplyQos(Endpoint::kReader),
+         [](dds_entity_t r, void* a) { static_cast<ClientImpl*>(a)->OnMappingResultData(r); },
+         &result_reader_},
     };
     for (const Spec& s : specs) {
       dds_listener_t* l = make_listener(s.fn);
@@ -221,25 +231,20 @@ class ClientImpl final : public Client {
   }
   std::future<RequestResult> FinishMapping(const std::string& tool_id, double timeout_s,
                                            bool replace_current) override {
-    return Send(kerf_REQUEST_FINISH_MAPPING, tool_id, "",
-                timeout_s < 0 ? options_.finish_mapping_timeout_s : timeout_s,
-                replace_current ? kerf_REQUEST_FLAG_REPLACE_CURRENT : 0u);
+    return SendRaw(
+        replace_current ? kerf_REQUEST_FINISH_MAPPING_REPLACE : kerf_REQUEST_FINISH_MAPPING,
+        tool_id, "", timeout_s < 0 ? options_.finish_mapping_timeout_s : timeout_s);
   }
   std::future<RequestResult> GetMesh(const std::string& beam_id, double timeout_s) override {
     return SendRaw(kerf_REQUEST_GET_MESH, "", beam_id, timeout_s);
   }
   std::future<RequestResult> SendRaw(int32_t kind, const std::string& tool_id,
                                      const std::string& beam_id, double timeout_s) override {
-    return Send(kind, tool_id, beam_id, timeout_s, 0);
-  }
-  std::future<RequestResult> Send(int32_t kind, const std::string& tool_id,
-                                  const std::string& beam_id, double timeout_s, uint32_t flags) {
     if (timeout_s < 0) timeout_s = options_.request_timeout_s;
     std::lock_guard<std::mutex> lock(mutex_);
     const uint64_t id = ++next_request_;
     Pending& p = pending_[id];
     p.kind = kind;
-    p.flags = flags;
     p.tool_id = tool_id;
     p.beam_id = beam_id;
     p.deadline = Steady::now() + std::chrono::duration_cast<Steady::duration>(
@@ -252,7 +257,13 @@ class ClientImpl final : public Client {
   // ---- server ----
   std::optional<ServerStatus> Status() const override {
     std::lock_guard<std::mutex> lock(data_mutex_);
-    return status_;
+    if (!status_) return status_;
+    ServerStatus st = *status_;
+    // The load report of the same server (kerf/load, protocol 3): left at
+    // its defaults when the server sends none.
+    auto it = loads_.find(st.server_id);
+    if (it != loads_.end()) MergeLoad(it->second, &st);
+    return st;
   }
   bool ServerAlive() const override { return alive_count_ > 0; }
   bool WaitForServer(double timeout_s) override {
@@ -300,9 +311,13 @@ class ClientImpl final : public Client {
           s.kind = p.kind;
           s.tool_id = const_cast<char*>(p.tool_id.c_str());
           s.beam_id = const_cast<char*>(p.beam_id.c_str());
-          s.flags = p.flags;
           const dds_return_t rc = dds_write(request_writer_, &s);
           if (rc >= 0) p.sent = true;
+        }
+        if (p.awaiting_result && now >= p.result_deadline) {
+          p.promise.set_value(p.result);
+          it = pending_.erase(it);
+          continue;
         }
         if (p.awaiting_mesh && MeshAtLeast(p.result.beam_id, p.result.map_version)) {
           p.promise.set_value(p.result);
@@ -322,6 +337,7 @@ class ClientImpl final : public Client {
             p.result = Fail(RequestResult::kTimeout, "no reply from kerfd before the timeout");
           }
           p.promise.set_value(p.result);
+          decisions_.erase(it->first);
           it = pending_.erase(it);
           continue;
         }
@@ -460,21 +476,101 @@ class ClientImpl final : public Client {
         o.frames_published = t.frames_published;
         o.frames_dropped = t.frames_dropped;
         o.camera_reopens = t.camera_reopens;
+        st.tools.push_back(std::move(o));
+      }
+      std::lock_guard<std::mutex> lock(data_mutex_);
+      status_ = std::move(st);
+    });
+  }
+
+  // kerf/load as a ServerStatus carrying only the load fields (merged into
+  // the status by Status()).
+  void OnLoadData(dds_entity_t reader) {
+    TakeAll(reader, [&](void* v) {
+      const auto* s = static_cast<const kerf_LoadStatus*>(v);
+      ServerStatus load;
+      load.server_id = S(s->server_id);
+      load.stamp = T(s->stamp);
+      for (uint32_t i = 0; i < s->tools._length; ++i) {
+        const kerf_ToolLoad& t = s->tools._buffer[i];
+        ToolStatus o;
+        o.tool_id = S(t.tool_id);
         o.fps_target = t.fps_target;
         o.process_ms_p50 = t.process_ms_p50;
         o.process_ms_p99 = t.process_ms_p99;
         o.cpu_ms_per_frame = t.cpu_ms_per_frame;
         o.overloaded = t.overloaded;
         o.load_message = S(t.load_message);
-        st.tools.push_back(std::move(o));
+        load.tools.push_back(std::move(o));
       }
-      st.cpu_cores_needed = s->cpu_cores_needed;
-      st.cpu_cores = s->cpu_cores;
-      st.load_average = s->load_average;
-      st.overloaded = s->overloaded;
-      st.load_message = S(s->load_message);
+      load.cpu_cores_needed = s->cpu_cores_needed;
+      load.cpu_cores = s->cpu_cores;
+      load.load_average = s->load_average;
+      load.overloaded = s->overloaded;
+      load.load_message = S(s->load_message);
       std::lock_guard<std::mutex> lock(data_mutex_);
-      status_ = std::move(st);
+      loads_[load.server_id] = std::move(load);
+    });
+  }
+
+  static void MergeLoad(const ServerStatus& load, ServerStatus* st) {
+    st->cpu_cores_needed = load.cpu_cores_needed;
+    st->cpu_cores = load.cpu_cores;
+    st->load_average = load.load_average;
+    st->overloaded = load.overloaded;
+    st->load_message = load.load_message;
+    for (ToolStatus& t : st->tools) {
+      for (const ToolStatus& l : load.tools) {
+        if (l.tool_id != t.tool_id) continue;
+        t.fps_target = l.fps_target;
+        t.process_ms_p50 = l.process_ms_p50;
+        t.process_ms_p99 = l.process_ms_p99;
+        t.cpu_ms_per_frame = l.cpu_ms_per_frame;
+        t.overloaded = l.overloaded;
+        t.load_message = l.load_message;
+      }
+    }
+  }
+
+  // The current-version decision of a finish mapping (kerf/mapping_result).
+  struct MappingDecision {
+    bool made_current = false;
+    uint32_t current_version = 0;
+    std::string current_reason;
+    RequestResult::Quality quality, previous_quality;
+    double coverage = 0.0;
+  };
+  static void Apply(const MappingDecision& d, RequestResult* r) {
+    r->made_current = d.made_current;
+    r->current_version = d.current_version;
+    r->current_reason = d.current_reason;
+    r->quality = d.quality;
+    r->previous_quality = d.previous_quality;
+    r->coverage = d.coverage;
+  }
+
+  void OnMappingResultData(dds_entity_t reader) {
+    TakeAll(reader, [&](void* v) {
+      const auto* s = static_cast<const kerf_MappingResult*>(v);
+      if (S(s->client_id) != client_id_) return;  // another client's
+      MappingDecision d;
+      d.made_current = s->made_current;
+      d.current_version = s->current_version;
+      d.current_reason = S(s->current_reason);
+      d.quality = {s->quality.tags, s->quality.residual_rms_px, s->quality.reconstructed};
+      d.previous_quality = {s->previous_quality.tags, s->previous_quality.residual_rms_px,
+                            s->previous_quality.reconstructed};
+      d.coverage = s->coverage;
+      std::lock_guard<std::mutex> lock(mutex_);
+      auto it = pending_.find(s->request_id);
+      if (it == pending_.end()) return;   // already resolved or timed out
+      if (!it->second.awaiting_result) {  // before its reply (the usual order)
+        decisions_[s->request_id] = std::move(d);
+        return;
+      }
+      Apply(d, &it->second.result);
+      it->second.promise.set_value(it->second.result);
+      pending_.erase(it);
     });
   }
 
@@ -489,13 +585,6 @@ class ClientImpl final : public Client {
       r.beam_id = S(s->beam_id);
       r.map_version = s->map_version;
       r.mesh_error = S(s->mesh_error);
-      r.made_current = s->made_current;
-      r.current_version = s->current_version;
-      r.current_reason = S(s->current_reason);
-      r.quality = {s->quality.tags, s->quality.residual_rms_px, s->quality.reconstructed};
-      r.previous_quality = {s->previous_quality.tags, s->previous_quality.residual_rms_px,
-                            s->previous_quality.reconstructed};
-      r.coverage = s->coverage;
       for (uint32_t i = 0; i < s->beams._length; ++i)
         r.beams.push_back(ToInfo(s->beams._buffer[i]));
       std::lock_guard<std::mutex> lock(mutex_);
@@ -507,6 +596,18 @@ class ClientImpl final : public Client {
         cv_.notify_all();
         return;
       }
+      if (r.ok && s->kind == kerf_REQUEST_FINISH_MAPPING) {
+        auto d = decisions_.find(s->request_id);
+        if (d != decisions_.end()) {
+          Apply(d->second, &r);
+          decisions_.erase(d);
+        } else {
+          it->second.result = r;
+          it->second.awaiting_result = true;
+          it->second.result_deadline = Steady::now() + std::chrono::seconds(2);
+          return;
+        }
+      }
       it->second.promise.set_value(std::move(r));
       pending_.erase(it);
     });
@@ -516,12 +617,13 @@ class ClientImpl final : public Client {
   std::string client_id_;
   wire::Entity participant_;
   dds_entity_t request_writer_ = 0, pose_reader_ = 0, mesh_reader_ = 0, info_reader_ = 0,
-               reply_reader_ = 0, status_reader_ = 0;
+               reply_reader_ = 0, status_reader_ = 0, load_reader_ = 0, result_reader_ = 0;
   std::atomic<int> alive_count_{0};
 
   std::mutex mutex_;  // requests
   std::condition_variable cv_;
   std::map<uint64_t, Pending> pending_;
+  std::map<uint64_t, MappingDecision> decisions_;  // arrived before their reply
   uint64_t next_request_ = 0;
   bool stop_ = false;
   std::thread worker_;
@@ -531,6 +633,7 @@ class ClientImpl final : public Client {
   std::map<std::string, std::shared_ptr<const BeamMesh>> meshes_;
   std::map<std::string, BeamInfo> infos_;
   std::optional<ServerStatus> status_;
+  std::map<std::string, ServerStatus> loads_;  // kerf/load by server_id
 
   std::mutex callbacks_mutex_;
   int next_callback_ = 1;

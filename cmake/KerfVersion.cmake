@@ -6,7 +6,7 @@
 #   KERF_CLIENT_SOVERSION  libkerf_client's SONAME: major.minor while the
 #                          major is 0 (a 0.x minor may change the ABI), the
 #                          major from 1.0 on
-set(KERF_PROTOCOL_VERSION 2)
+set(KERF_PROTOCOL_VERSION 3)
 # Lower-case, as Debian names it (/usr/share/doc/kerf).
 set(KERF_DOC_DIR ${CMAKE_INSTALL_DATAROOTDIR}/doc/kerf)
 file(STRINGS ${PROJECT_SOURCE_DIR}/mapstore/map_file.h kerf_map_major REGEX "kMapFormatMajor = [0-9]+")

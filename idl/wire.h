@@ -21,6 +21,9 @@ inline constexpr const char* kBeamInfoTopic = "kerf/beam_info";
 inline constexpr const char* kStatusTopic = "kerf/status";
 inline constexpr const char* kRequestTopic = "kerf/request";
 inline constexpr const char* kReplyTopic = "kerf/reply";
+// Protocol 3 (docs/versioning.md): BeamInfoQos and ReplyQos respectively.
+inline constexpr const char* kLoadTopic = "kerf/load";
+inline constexpr const char* kMappingResultTopic = "kerf/mapping_result";
 inline constexpr const char* kRosTfTopic = "rt/tf";
 // rt/kerf/<tool>/pose (tool ids are sanitised for ROS 2 names: see RosName).
 std::string RosPoseTopic(const std::string& tool_id);

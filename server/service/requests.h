@@ -41,7 +41,8 @@ struct RequestMsg {
   uint32_t flags = 0;  // kRequestFlag*
 };
 
-// kerf REQUEST_FLAG_* (idl/kerf.idl).
+// Internal flags; on the wire, kind REQUEST_FINISH_MAPPING_REPLACE is a
+// finish mapping with kRequestFlagReplaceCurrent (idl/kerf.idl).
 inline constexpr uint32_t kRequestFlagReplaceCurrent = 1;
 
 struct ReplyMsg {

@@ -44,7 +44,8 @@ struct ServiceDds::Impl {
   ServiceDdsOptions options;
   wire::Entity participant;
   dds_entity_t pose_writer = 0, mesh_writer = 0, info_writer = 0, status_writer = 0,
-               reply_writer = 0, request_reader = 0, tf_writer = 0;
+               reply_writer = 0, request_reader = 0, tf_writer = 0, load_writer = 0,
+               result_writer = 0;
   std::map<std::string, dds_entity_t> ros_pose_writers;
   wire::Entity waitset;
   dds_entity_t guard = 0;
@@ -81,6 +82,12 @@ Status ServiceDds::Open(const ServiceDdsOptions& options,
   d.reply_writer = wire::CreateWriter(p, &kerf_Reply_desc, wire::kReplyTopic,
                                       wire::ReplyQos(Endpoint::kWriter), &error);
   if (!check(d.reply_writer)) return Status::Error(error);
+  d.load_writer = wire::CreateWriter(p, &kerf_LoadStatus_desc, wire::kLoadTopic,
+                                     wire::BeamInfoQos(Endpoint::kWriter), &error);
+  if (!check(d.load_writer)) return Status::Error(error);
+  d.result_writer = wire::CreateWriter(p, &kerf_MappingResult_desc, wire::kMappingResultTopic,
+                                       wire::ReplyQos(Endpoint::kWriter), &error);
+  if (!check(d.result_writer)) return Status::Error(error);
   d.request_reader = wire::CreateReader(p, &kerf_Request_desc, wire::kRequestTopic,
                                         wire::RequestQos(Endpoint::kReader), &error);
   if (!check(d.request_reader)) return Status::Error(error);
@@ -202,6 +209,7 @@ Status ServiceDds::PublishMesh(const BeamRecord& record) {
 Status ServiceDds::PublishStatus(const ServerStatusOut& st) {
   Impl& d = *impl_;
   std::vector<kerf_ToolStatus> tools(st.tools.size());
+  std::vector<kerf_ToolLoad> loads(st.tools.size());
   for (size_t i = 0; i < st.tools.size(); ++i) {
     const ToolSnapshot& t = st.tools[i];
     kerf_ToolStatus& o = tools[i];
@@ -220,31 +228,44 @@ Status ServiceDds::PublishStatus(const ServerStatusOut& st) {
     o.frames_published = t.frames_published;
     o.frames_dropped = t.frames_dropped;
     o.camera_reopens = t.camera_reopens;
-    o.fps_target = t.fps_target;
-    o.process_ms_p50 = t.process_wall.p50_s * 1e3;
-    o.process_ms_p99 = t.process_wall.p99_s * 1e3;
-    o.cpu_ms_per_frame = t.process_cpu.mean_s * 1e3;
-    o.load_message = Str("");
+    kerf_ToolLoad& l = loads[i];
+    l = kerf_ToolLoad{};
+    l.tool_id = Str(t.tool_id);
+    l.fps_target = t.fps_target;
+    l.process_ms_p50 = t.process_wall.p50_s * 1e3;
+    l.process_ms_p99 = t.process_wall.p99_s * 1e3;
+    l.cpu_ms_per_frame = t.process_cpu.mean_s * 1e3;
+    l.load_message = Str("");
     if (i < st.load.tools.size()) {
-      o.overloaded = st.load.tools[i].overloaded;
-      o.load_message = Str(st.load.tools[i].why);
+      l.overloaded = st.load.tools[i].overloaded;
+      l.load_message = Str(st.load.tools[i].why);
     }
   }
+  const double now = wire::NowUnixSeconds();
   kerf_ServerStatus s{};
   s.server_id = Str(st.server_id);
-  SetTime(wire::NowUnixSeconds(), &s.stamp);
+  SetTime(now, &s.stamp);
   s.version = Str(st.version);
   s.num_beams = st.num_beams;
   s.mapping_busy = st.mapping_busy;
-  s.cpu_cores_needed = st.load.cpu_cores_needed;
-  s.cpu_cores = static_cast<uint32_t>(st.load.cpu_cores);
-  s.load_average = st.load.load_average;
-  s.overloaded = st.load.overloaded;
-  s.load_message = Str(st.load.message);
   s.tools._buffer = tools.data();
   s.tools._length = s.tools._maximum = static_cast<uint32_t>(tools.size());
   s.tools._release = false;
-  const dds_return_t rc = dds_write(d.status_writer, &s);
+  // kerf/load first: a client that sees a status sample has its load.
+  kerf_LoadStatus load{};
+  load.server_id = Str(st.server_id);
+  SetTime(now, &load.stamp);
+  load.tools._buffer = loads.data();
+  load.tools._length = load.tools._maximum = static_cast<uint32_t>(loads.size());
+  load.tools._release = false;
+  load.cpu_cores_needed = st.load.cpu_cores_needed;
+  load.cpu_cores = static_cast<uint32_t>(st.load.cpu_cores);
+  load.load_average = st.load.load_average;
+  load.overloaded = st.load.overloaded;
+  load.load_message = Str(st.load.message);
+  dds_return_t rc = dds_write(d.load_writer, &load);
+  if (rc < 0) return Status::Error(wire::DdsError("kerf/load", rc));
+  rc = dds_write(d.status_writer, &s);
   if (rc < 0) return Status::Error(wire::DdsError("kerf/status", rc));
   return Status::Ok();
 }
@@ -262,17 +283,28 @@ Status ServiceDds::PublishReply(const ReplyMsg& r) {
   s.beam_id = Str(r.beam_id);
   s.map_version = r.map_version;
   s.mesh_error = Str(r.mesh_error);
-  s.made_current = r.made_current;
-  s.current_version = r.current_version;
-  s.current_reason = Str(r.current_reason);
-  s.quality = kerf_MapQuality{r.tags, r.residual_rms_px, r.reconstructed};
-  s.previous_quality =
-      kerf_MapQuality{r.previous_tags, r.previous_residual_rms_px, r.previous_reconstructed};
-  s.coverage = r.coverage;
   s.beams._buffer = beams.data();
   s.beams._length = s.beams._maximum = static_cast<uint32_t>(beams.size());
   s.beams._release = false;
   std::lock_guard<std::mutex> lock(d.reply_mutex);
+  // A finish mapping that stored a version: its current-version decision on
+  // kerf/mapping_result first (protocol 3), then the reply.
+  if (r.kind == static_cast<int32_t>(RequestKind::kFinishMapping) && r.current_version != 0) {
+    kerf_MappingResult m{};
+    m.client_id = Str(r.client_id);
+    m.request_id = r.request_id;
+    m.beam_id = Str(r.beam_id);
+    m.map_version = r.map_version;
+    m.made_current = r.made_current;
+    m.current_version = r.current_version;
+    m.current_reason = Str(r.current_reason);
+    m.quality = kerf_MapQuality{r.tags, r.residual_rms_px, r.reconstructed};
+    m.previous_quality =
+        kerf_MapQuality{r.previous_tags, r.previous_residual_rms_px, r.previous_reconstructed};
+    m.coverage = r.coverage;
+    const dds_return_t rc = dds_write(d.result_writer, &m);
+    if (rc < 0) return Status::Error(wire::DdsError("kerf/mapping_result", rc));
+  }
   const dds_return_t rc = dds_write(d.reply_writer, &s);
   if (rc < 0) return Status::Error(wire::DdsError("kerf/reply", rc));
   return Status::Ok();
@@ -300,7 +332,10 @@ std::vector<RequestMsg> ServiceDds::TakeRequests(int timeout_ms) {
       m.kind = s->kind;
       m.tool_id = s->tool_id ? s->tool_id : "";
       m.beam_id = s->beam_id ? s->beam_id : "";
-      m.flags = s->flags;
+      if (m.kind == kerf_REQUEST_FINISH_MAPPING_REPLACE) {  // replied to as a finish mapping
+        m.kind = kerf_REQUEST_FINISH_MAPPING;
+        m.flags = kRequestFlagReplaceCurrent;
+      }
       out.push_back(std::move(m));
     }
     dds_return_loan(d.request_reader, samples, n);
