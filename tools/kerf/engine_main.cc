@@ -41,6 +41,9 @@ constexpr Command kCommands[] = {
     {"watch", kerf::cli::RunWatch},
     {"request", kerf::cli::RunRequest},
     {"bench", kerf::cli::RunBench},
+    {"record", kerf::cli::RunRecord},
+    {"replay", kerf::cli::RunReplay},
+    {"bag", kerf::cli::RunBag},
 };
 
 }  // namespace
