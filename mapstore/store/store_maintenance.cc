@@ -141,6 +141,16 @@ Status MapStore::CheckBeamFolder(const std::string& beam_id, bool repair, CheckR
   const bool has_folder = fs::is_directory(beam_dir, ec);
 
   if (!row) {
+    if (repair) {
+      // A beam that never committed: no add of it is in flight (the lock),
+      // so its staging folders are what killed first adds left.
+      for (const auto& entry : fs::directory_iterator(fs::path(root_) / "staging", ec)) {
+        if (!IsStagingOf(entry.path().filename().string(), beam_id)) continue;
+        fs::remove_all(entry.path(), ec);
+        if (ec) return Status::Error(entry.path().string() + ": cannot remove: " + ec.message());
+        report->repairs.push_back("removed " + entry.path().string());
+      }
+    }
     if (!removal.empty() && has_folder) {
       // rm committed (the beam is gone from the catalogue) and died before
       // moving the folder: finishing it moves the folder to the trash.

@@ -222,6 +222,17 @@ TEST(StoreCrash, KillDuringFirstAddRmAndGc) {
     EXPECT_TRUE(report.ok()) << report.problems[0];
     EXPECT_EQ(report.leftovers.size(), 3u);  // new: its version 1; virgin: its folder, its staging
   }
+  {
+    // Repair clears what the killed first adds left, staging included (it
+    // kept virgin's staging while virgin had no catalogue row).
+    const std::string copy = (testing::TempDir() / "copy").string();
+    fs::copy(root, copy, fs::copy_options::recursive);
+    std::unique_ptr<MapStore> other;
+    ASSERT_TRUE(MapStore::Open(copy, StoreOptions(), &other).ok());
+    CheckReport repaired;
+    ASSERT_TRUE(other->Check(true, &repaired).ok());
+    ExpectConsistent(other.get(), "after repairing killed first adds");
+  }
   ASSERT_TRUE(add(store.get(), "virgin", 2));
   ASSERT_TRUE(store->GetBeam("virgin", &info, nullptr).ok());
   EXPECT_EQ(info.current_version, 1);
