@@ -22,6 +22,8 @@ inline constexpr const char* kStatusTopic = "kerf/status";
 inline constexpr const char* kRequestTopic = "kerf/request";
 inline constexpr const char* kReplyTopic = "kerf/reply";
 inline constexpr const char* kRosTfTopic = "rt/tf";
+// kerfd's own recording (kerf::RecordingStatus; QoS as kerf/beam_info).
+inline constexpr const char* kRecordingTopic = "kerf/recording";
 // rt/kerf/<tool>/pose (tool ids are sanitised for ROS 2 names: see RosName).
 std::string RosPoseTopic(const std::string& tool_id);
 // ROS 2 frame names: kerf_beam_<id>, kerf_tool_<id>.

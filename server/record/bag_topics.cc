@@ -27,6 +27,7 @@ const std::vector<TopicType>& KnownTopicTypes() {
       {kBeamInfoType, &kerf_BeamInfo_desc},
       {kServerStatusType, &kerf_ServerStatus_desc},
       {kReplyType, &kerf_Reply_desc},
+      {kRecordingStatusType, &kerf_RecordingStatus_desc},
       {kTfType, &tf2_msgs_msg_dds__TFMessage__desc},
       {kPoseStampedType, &geometry_msgs_msg_dds__PoseStamped__desc},
       {kCompressedImageType, &sensor_msgs_msg_dds__CompressedImage__desc},
@@ -73,7 +74,7 @@ std::string OfferedQosYaml(bool reliable, bool transient_local, int depth) {
 std::string OfferedQosOfTopic(const std::string& dds_topic) {
   if (dds_topic == wire::kToolPoseTopic) return OfferedQosYaml(true, false, 1);
   if (dds_topic == wire::kBeamMeshTopic || dds_topic == wire::kBeamInfoTopic ||
-      dds_topic == wire::kStatusTopic)
+      dds_topic == wire::kStatusTopic || dds_topic == wire::kRecordingTopic)
     return OfferedQosYaml(true, true, 1);
   if (dds_topic == wire::kReplyTopic) return OfferedQosYaml(true, true, 64);
   if (dds_topic == wire::kRosTfTopic) return OfferedQosYaml(true, false, 100);
@@ -88,6 +89,7 @@ dds_qos_t* ReplayWriterQos(const std::string& dds_topic) {
   if (dds_topic == wire::kBeamInfoTopic) return wire::BeamInfoQos(Endpoint::kWriter);
   if (dds_topic == wire::kStatusTopic) return wire::StatusQos(Endpoint::kWriter);
   if (dds_topic == wire::kReplyTopic) return wire::ReplyQos(Endpoint::kWriter);
+  if (dds_topic == wire::kRecordingTopic) return wire::BeamInfoQos(Endpoint::kWriter);
   if (dds_topic == wire::kRosTfTopic) return wire::RosTfQos(Endpoint::kWriter);
   if (EndsWith(dds_topic, "/camera_info")) return wire::BeamInfoQos(Endpoint::kWriter);
   return wire::RosPoseQos(Endpoint::kWriter);

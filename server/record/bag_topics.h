@@ -33,6 +33,7 @@ inline constexpr const char* kBeamMeshType = "kerf/msg/BeamMesh";
 inline constexpr const char* kBeamInfoType = "kerf/msg/BeamInfo";
 inline constexpr const char* kServerStatusType = "kerf/msg/ServerStatus";
 inline constexpr const char* kReplyType = "kerf/msg/Reply";
+inline constexpr const char* kRecordingStatusType = "kerf/msg/RecordingStatus";
 inline constexpr const char* kTfType = "tf2_msgs/msg/TFMessage";
 inline constexpr const char* kPoseStampedType = "geometry_msgs/msg/PoseStamped";
 inline constexpr const char* kCompressedImageType = "sensor_msgs/msg/CompressedImage";

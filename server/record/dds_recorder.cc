@@ -122,6 +122,7 @@ Status DdsRecorder::Start(const DdsRecordOptions& options, Recorder* recorder,
   KERF_RETURN_IF_ERROR(d.Subscribe(wire::kBeamInfoTopic, kBeamInfoType));
   KERF_RETURN_IF_ERROR(d.Subscribe(wire::kStatusTopic, kServerStatusType));
   KERF_RETURN_IF_ERROR(d.Subscribe(wire::kReplyTopic, kReplyType));
+  KERF_RETURN_IF_ERROR(d.Subscribe(wire::kRecordingTopic, kRecordingStatusType));
   KERF_RETURN_IF_ERROR(d.Subscribe(wire::kRosTfTopic, kTfType));
   for (const std::string& tool : options.image_tools) KERF_RETURN_IF_ERROR(d.AddTool(tool));
   r->thread_ = std::thread([p = r.get()] { p->Loop(); });

@@ -21,7 +21,7 @@ std::string Resolve(const std::string& base_dir, const std::string& path) {
 
 // "tum:rel/path" -> "tum:<base>/rel/path"; other URIs with a path part too.
 std::string ResolveSource(const std::string& base_dir, const std::string& source) {
-  for (const char* scheme : {"tum:", "synthetic:"}) {
+  for (const char* scheme : {"tum:", "synthetic:", "bag:"}) {
     const std::string s(scheme);
     if (source.rfind(s, 0) == 0) return s + Resolve(base_dir, source.substr(s.size()));
   }
@@ -48,6 +48,39 @@ Status CheckKeys(const YAML::Node& node, const std::set<std::string>& known,
     if (!known.count(key)) return Status::Error(where + key + ": unknown key");
   }
   return Status::Ok();
+}
+
+// `record:` (absent: no recording). `record: {}` records to ./recordings.
+Status ParseRecordConfig(const YAML::Node& node, const std::string& top,
+                         const std::string& base_dir, RecordConfig* r) {
+  if (!node) return Status::Ok();
+  const std::string where = top + "record.";
+  if (!node.IsMap() && !node.IsNull()) return Status::Error(top + "record: expected a mapping");
+  r->enabled = true;
+  if (node.IsMap()) {
+    KERF_RETURN_IF_ERROR(CheckKeys(node,
+                                   {"path", "session", "images", "image_format", "jpeg_quality",
+                                    "max_file_mb", "max_file_duration_s", "queue_mb"},
+                                   where));
+    KERF_RETURN_IF_ERROR(Get(node, "path", where, &r->path));
+    KERF_RETURN_IF_ERROR(Get(node, "session", where, &r->session));
+    if (const YAML::Node images = node["images"]) {
+      if (images.IsSequence()) {
+        KERF_RETURN_IF_ERROR(Get(node, "images", where, &r->image_tools));
+        r->images = !r->image_tools.empty();
+      } else {
+        KERF_RETURN_IF_ERROR(Get(node, "images", where, &r->images));
+      }
+    }
+    KERF_RETURN_IF_ERROR(Get(node, "image_format", where, &r->image_format));
+    KERF_RETURN_IF_ERROR(Get(node, "jpeg_quality", where, &r->jpeg_quality));
+    KERF_RETURN_IF_ERROR(Get(node, "max_file_mb", where, &r->max_file_mb));
+    KERF_RETURN_IF_ERROR(Get(node, "max_file_duration_s", where, &r->max_file_duration_s));
+    KERF_RETURN_IF_ERROR(Get(node, "queue_mb", where, &r->queue_mb));
+  }
+  r->path = Resolve(base_dir, r->path);
+  const Status checked = r->Check();
+  return checked.ok() ? checked : Status::Error(top + checked.message());
 }
 
 // `web:` (absent: the web view is off). `web: {}` serves on the defaults.
@@ -111,7 +144,7 @@ Status ParseKerfdConfig(const std::string& text, const std::string& name,
   const std::string top = name + ": ";
   KERF_RETURN_IF_ERROR(CheckKeys(root,
                                  {"server_id", "log_level", "dds", "ros2", "store",
-                                  "status_period_s", "mapping_keypoints", "tools", "web"},
+                                  "status_period_s", "mapping_keypoints", "tools", "web", "record"},
                                  top));
   KERF_RETURN_IF_ERROR(Get(root, "server_id", top, &c->server_id));
   KERF_RETURN_IF_ERROR(Get(root, "log_level", top, &c->log_level));
@@ -136,6 +169,7 @@ Status ParseKerfdConfig(const std::string& text, const std::string& name,
     c->dds_config = Resolve(base_dir, c->dds_config);
   }
   KERF_RETURN_IF_ERROR(ParseWebConfig(root["web"], top, base_dir, &c->web));
+  KERF_RETURN_IF_ERROR(ParseRecordConfig(root["record"], top, base_dir, &c->record));
   const YAML::Node tools = root["tools"];
   if (!tools || !tools.IsSequence() || tools.size() == 0) {
     return Status::Error(top + "tools: expected a non-empty list");

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "server/core/status.h"
+#include "server/service/record_config.h"
 #include "server/service/web_config.h"
 
 namespace kerf::service {
@@ -41,6 +42,7 @@ struct KerfdConfig {
   bool mapping_keypoints = true;  // hybrid ORB keypoints in live mapping
   std::vector<ToolConfig> tools;
   WebConfig web;  // `web:` (the workshop screen); off when the section is absent
+  RecordConfig record;  // `record:` (kerfd records its session); off when absent
 };
 
 // Relative paths in the file (store, dds config, sources, calibrations) are

@@ -55,6 +55,9 @@ class PoseService {
   // Before Start(): also tells `observer` (not owned; outlives Stop()) every
   // pose, mesh, reply and status (service_observer.h).
   void AddObserver(ServiceObserver* observer);
+  // Before Start(): every DDS sample the service writes, serialized by the
+  // tap's owner (kerfd's recorder; service_dds.h).
+  void SetSampleTap(ServiceDds::SampleTap tap) { dds_.SetSampleTap(std::move(tap)); }
   // Opens DDS, publishes every stored beam's mesh, starts the tools and the
   // request, status and mapping threads.
   Status Start();

@@ -134,6 +134,7 @@ double ServiceDds::PublishPose(const PoseOut& pose) {
   const double now = wire::NowUnixSeconds();
   SetTime(now, &s.publish_time);
   dds_write(d.pose_writer, &s);
+  if (tap_) tap_(wire::kToolPoseTopic, &kerf_ToolPose_desc, &s);
 
   // ROS 2: only valid poses (a ROS consumer has no state field to check).
   if (d.options.ros2 && pose.result.state == kTrackingOk && !pose.beam_id.empty()) {
@@ -150,6 +151,7 @@ double ServiceDds::PublishPose(const PoseOut& pose) {
     tf.transforms._length = tf.transforms._maximum = 1;
     tf.transforms._release = false;
     dds_write(d.tf_writer, &tf);
+    if (tap_) tap_(wire::kRosTfTopic, &tf2_msgs_msg_dds__TFMessage__desc, &tf);
     auto it = d.ros_pose_writers.find(pose.tool_id);
     if (it != d.ros_pose_writers.end()) {
       geometry_msgs_msg_dds__PoseStamped_ ps{};
@@ -157,6 +159,9 @@ double ServiceDds::PublishPose(const PoseOut& pose) {
       ps.pose.position = {t.x(), t.y(), t.z()};
       ps.pose.orientation = {q[0], q[1], q[2], q[3]};
       dds_write(it->second, &ps);
+      if (tap_)
+        tap_(wire::RosPoseTopic(pose.tool_id).c_str(), &geometry_msgs_msg_dds__PoseStamped__desc,
+             &ps);
     }
   }
   return now;
@@ -169,6 +174,7 @@ Status ServiceDds::PublishMesh(const BeamRecord& record) {
   dds_return_t rc = dds_write(d.info_writer, &info);
   if (rc < 0)
     return Status::Error(wire::DdsError(("kerf/beam_info " + record.beam_id).c_str(), rc));
+  if (tap_) tap_(wire::kBeamInfoTopic, &kerf_BeamInfo_desc, &info);
 
   std::vector<float> vertices;
   std::vector<uint32_t> triangles;
@@ -196,6 +202,7 @@ Status ServiceDds::PublishMesh(const BeamRecord& record) {
   rc = dds_write(d.mesh_writer, &m);
   if (rc < 0)
     return Status::Error(wire::DdsError(("kerf/beam_mesh " + record.beam_id).c_str(), rc));
+  if (tap_) tap_(wire::kBeamMeshTopic, &kerf_BeamMesh_desc, &m);
   return Status::Ok();
 }
 
@@ -232,6 +239,7 @@ Status ServiceDds::PublishStatus(const ServerStatusOut& st) {
   s.tools._release = false;
   const dds_return_t rc = dds_write(d.status_writer, &s);
   if (rc < 0) return Status::Error(wire::DdsError("kerf/status", rc));
+  if (tap_) tap_(wire::kStatusTopic, &kerf_ServerStatus_desc, &s);
   return Status::Ok();
 }
 
@@ -254,6 +262,7 @@ Status ServiceDds::PublishReply(const ReplyMsg& r) {
   std::lock_guard<std::mutex> lock(d.reply_mutex);
   const dds_return_t rc = dds_write(d.reply_writer, &s);
   if (rc < 0) return Status::Error(wire::DdsError("kerf/reply", rc));
+  if (tap_) tap_(wire::kReplyTopic, &kerf_Reply_desc, &s);
   return Status::Ok();
 }
 

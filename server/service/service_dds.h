@@ -3,6 +3,7 @@
 // generated C types; knows nothing of tools' threads or the store.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -34,6 +35,13 @@ class ServiceDds {
   ServiceDds(const ServiceDds&) = delete;
   ServiceDds& operator=(const ServiceDds&) = delete;
 
+  // Told every sample right after its DDS write: the DDS topic name, the
+  // generated type descriptor (a `const dds_topic_descriptor_t*`, opaque
+  // here) and the sample as written. kerfd's recorder (server/record)
+  // serializes what went out. Runs on the publishing thread: must return at once.
+  using SampleTap = std::function<void(const char* topic, const void* type, const void* sample)>;
+  void SetSampleTap(SampleTap tap) { tap_ = std::move(tap); }  // before Open()
+
   // Creates the participant and every writer/reader; `tool_ids` get their
   // ROS 2 pose topics. Errors name the entity.
   Status Open(const ServiceDdsOptions& options, const std::vector<std::string>& tool_ids);
@@ -55,6 +63,7 @@ class ServiceDds {
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
+  SampleTap tap_;
 };
 
 }  // namespace kerf::service

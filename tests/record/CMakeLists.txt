@@ -10,3 +10,6 @@ kerf_test(record_process_test SOURCES record_process_test.cc ../service/loopback
 target_compile_definitions(record_process_test PRIVATE
   KERF_READ_BAG_PY="${CMAKE_CURRENT_SOURCE_DIR}/read_bag.py")
 add_dependencies(record_process_test kerf kerf_engine kerfd)
+kerf_test(record_kerfd_test SOURCES record_kerfd_test.cc ../service/loopback_env.cc
+  LIBS kerf_record kerf_core nlohmann_json::nlohmann_json opencv_imgcodecs LABEL integration TIMEOUT 600)
+add_dependencies(record_kerfd_test kerf kerf_engine kerfd kerf-web-fixture)

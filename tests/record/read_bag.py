@@ -108,6 +108,12 @@ def reply(c):
             "beams": c.seq(lambda: beam_info(c)), "mesh_error": c.string()}
 
 
+def recording_status(c):
+    return {"server_id": c.string(), "stamp": kerf_time(c), "recording": c.boolean(),
+            "path": c.string(), "messages_written": c.u64(), "bytes_written": c.u64(),
+            "dropped": c.u64(), "write_failures": c.u64(), "error": c.string()}
+
+
 def transform_stamped(c):
     return {"header": header(c), "child_frame_id": c.string(),
             "translation": c.array(c.f64, 3), "rotation": c.array(c.f64, 4)}
@@ -140,7 +146,8 @@ def camera_info(c):
 DECODERS = {
     "kerf/msg/ToolPose": tool_pose, "kerf/msg/BeamMesh": beam_mesh,
     "kerf/msg/BeamInfo": beam_info, "kerf/msg/ServerStatus": server_status,
-    "kerf/msg/Reply": reply, "tf2_msgs/msg/TFMessage": tf_message,
+    "kerf/msg/Reply": reply, "kerf/msg/RecordingStatus": recording_status,
+    "tf2_msgs/msg/TFMessage": tf_message,
     "geometry_msgs/msg/PoseStamped": pose_stamped,
     "sensor_msgs/msg/CompressedImage": compressed_image,
     "sensor_msgs/msg/CameraInfo": camera_info,

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "server/core/atomic_file.h"
+#include "server/record/bag_poses.h"
 #include "server/tracking/pose_evaluation.h"
 #include "tools/kerf/commands.h"
 
@@ -45,6 +46,15 @@ void PrintSpan(const OperationEvaluation& e) {
       e.cfv_percent[0], e.cfv_percent[1], e.cfv_percent[2], e.cfv_percent[3], e.cfv_percent[4]);
 }
 
+Status ReadRecordedPoses(const std::string& session_and_tool, std::vector<EvalPose>* poses) {
+  std::vector<record::BagPose> recorded;
+  KERF_RETURN_IF_ERROR(record::ReadBagPoses(session_and_tool, &recorded));
+  poses->clear();
+  for (const record::BagPose& r : recorded)
+    poses->push_back(EvalPose{r.exposure_time, r.T_beam_camera, r.markers_used});
+  return Status::Ok();
+}
+
 }  // namespace
 
 int RunEvalPoses(int argc, char** argv) {
@@ -57,7 +67,9 @@ int RunEvalPoses(int argc, char** argv) {
   std::string est_path, gt_path, ops_path, json_path, plots_prefix;
   PoseEvaluationOptions options;
   bool no_align = false, no_plots = false;
-  app.add_option("--est", est_path, "estimated trajectory (TUM; Kerf's extra columns understood)")
+  app.add_option("--est", est_path,
+                 "estimated trajectory (TUM; Kerf's extra columns understood), or "
+                 "bag:SESSION[:TOOL] (a recording's poses)")
       ->required();
   app.add_option("--gt", gt_path, "ground-truth trajectory (TUM)")->required();
   app.add_option("--ops", ops_path, "operations CSV: header with name,start,end (seconds)");
@@ -86,7 +98,9 @@ int RunEvalPoses(int argc, char** argv) {
   options.alignment_uses_orientation = !centres_only;
   std::vector<EvalPose> est, gt;
   std::vector<Operation> ops;
-  Status s = ReadEvalPoses(est_path, &est);
+  // `--est bag:SESSION[:TOOL]`: the OK poses a recording holds.
+  Status s = est_path.rfind("bag:", 0) == 0 ? ReadRecordedPoses(est_path.substr(4), &est)
+                                            : ReadEvalPoses(est_path, &est);
   if (s.ok()) s = ReadEvalPoses(gt_path, &gt);
   if (s.ok() && !ops_path.empty()) s = ReadOperationsCsv(ops_path, &ops);
   PoseEvaluation evaluation;

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <string>
 
+#include "server/record/bag_image_source.h"
 #include "tools/kerf/commands.h"
 #include "tools/synth/synthetic_image_source.h"
 
@@ -55,6 +56,9 @@ int main(int argc, char** argv) {
       // `--input synthetic:SCENE.json` works wherever an image source is taken.
       const kerf::Status registered = kerf::synth::RegisterSyntheticImageSource();
       if (!registered.ok()) std::fprintf(stderr, "kerf: %s\n", registered.message().c_str());
+      // `--input bag:SESSION:TOOL`: a recording's camera frames.
+      const kerf::Status bag = kerf::record::RegisterBagImageSource();
+      if (!bag.ok()) std::fprintf(stderr, "kerf: %s\n", bag.message().c_str());
       return c.run(argc - 1, argv + 1);
     }
   }

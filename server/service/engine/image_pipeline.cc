@@ -17,7 +17,11 @@ namespace {
 class ImageFrameSource : public FrameSource {
  public:
   ImageFrameSource(std::string uri, double fps, bool preload)
-      : uri_(std::move(uri)), fps_(fps), preload_(preload), live_(uri_.rfind("v4l2:", 0) == 0) {}
+      : uri_(std::move(uri)),
+        fps_(fps),
+        preload_(preload),
+        live_(uri_.rfind("v4l2:", 0) == 0),
+        recorded_(uri_.rfind("bag:", 0) == 0) {}
 
   Status Open() override {
     source_.reset();
@@ -69,11 +73,13 @@ class ImageFrameSource : public FrameSource {
     frame->exposure_time = image.timestamp;
     if (!live_ && fps_ > 0) {
       // A file or folder stands in for a live camera: paced at fps and
-      // stamped with the wall clock (its own stamps start at 0).
+      // stamped with the wall clock (its own stamps start at 0). A
+      // recording (bag:) keeps the exposure times it was tracked at, so a
+      // re-run compares frame by frame with what was published live.
       std::this_thread::sleep_until(start_ +
                                     std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                         std::chrono::duration<double>(index_ / fps_)));
-      frame->exposure_time = wire::NowUnixSeconds();
+      if (!recorded_) frame->exposure_time = wire::NowUnixSeconds();
     }
     ++index_;
     frame->T_beam_camera.reset();
@@ -89,6 +95,7 @@ class ImageFrameSource : public FrameSource {
   double fps_;
   bool preload_;
   bool live_;
+  bool recorded_;  // bag:SESSION:TOOL (server/record/bag_image_source.h)
   std::shared_ptr<const std::vector<kerf::Frame>> preloaded_;
   std::string description_;  // a camera: its own pacing and mid-exposure stamps
   std::unique_ptr<ImageSource> source_;

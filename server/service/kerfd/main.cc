@@ -13,6 +13,8 @@
 #include "server/core/calibration_io.h"
 #include "server/reconstruct/beam_reconstruction.h"
 #include "server/reconstruct/reconstruct_io.h"
+#include "server/record/bag_image_source.h"
+#include "server/record/server_recorder.h"
 #include "server/service/beam_catalog.h"
 #include "server/service/engine/image_pipeline.h"
 #include "server/service/engine/mapping_engine.h"
@@ -82,6 +84,9 @@ int Run(int argc, char** argv) {
 
   // `source: synthetic:SCENE.json` renders the synthetic workshop on the fly.
   s = kerf::synth::RegisterSyntheticImageSource();
+  if (!s.ok()) logger.Log(4, s.message());
+  // `source: bag:SESSION:TOOL` replays a recording's frames.
+  s = kerf::record::RegisterBagImageSource();
   if (!s.ok()) logger.Log(4, s.message());
 
   // Image sources: the marker tracker against the store's maps. Each image
@@ -198,6 +203,23 @@ int Run(int argc, char** argv) {
       return 1;
     }
   }
+  // `record:`: the session into a ROS 2 bag (server/record/server_recorder.h).
+  std::unique_ptr<kerf::record::ServerRecorder> recorder;
+  if (config.record.enabled) {
+    kerf::record::ServerRecorderOptions ro;
+    ro.config = config.record;
+    ro.server_id = config.server_id;
+    ro.domain_id = config.domain;
+    ro.cameras = cameras;
+    s = kerf::record::ServerRecorder::Start(ro, &recorder);
+    if (!s.ok()) {
+      logger.Log(3, config_path + ": " + s.message());
+      return 1;
+    }
+    service.SetSampleTap(recorder->Tap());
+    service.AddObserver(recorder.get());
+    logger.Log(6, "recording to " + recorder->folder());
+  }
   s = service.Start();
   if (!s.ok()) {
     logger.Log(3, s.message());
@@ -219,6 +241,15 @@ int Run(int argc, char** argv) {
   sd_notify(0, "STOPPING=1");
   if (web) web->Stop();  // first: its requests call into the service
   service.Stop();
+  if (recorder) {
+    s = recorder->Stop();
+    const kerf::record::RecorderStats st = recorder->Stats();
+    logger.Log(s.ok() && st.error.empty() ? 6 : 4,
+               "recording " + recorder->folder() + ": " + std::to_string(st.written) +
+                   " messages, " + std::to_string(st.bytes / 1000000) + " MB, " +
+                   std::to_string(st.dropped) + " dropped, " + std::to_string(st.write_failures) +
+                   " lost to write errors" + (s.ok() ? "" : ": " + s.message()));
+  }
   return 0;
 }
 
