@@ -54,6 +54,22 @@ web:
   ar_max_width: 1280    # AR frames wider than this are scaled down
   max_clients: 8        # browsers at once; more are refused
 
+# Recording (docs/formats.md "Recordings"): kerfd records its own session —
+# every DDS sample it writes and the camera frames it tracked, which no
+# client sees — into a ROS 2 bag (rosbag2 sqlite3) that `ros2 bag`,
+# Foxglove, `kerf bag info`, `kerf replay`, `kerf eval poses --est bag:...`
+# and the `bag:SESSION:TOOL` image source open. Remove the section to turn
+# recording off. A full disk is reported on kerf/recording; tracking goes on.
+#record:
+#  path: /var/lib/kerf/recordings  # one folder per session below it
+#  session: ""            # "" = kerfd-YYYYmmdd-HHMMSS (UTC); never overwritten
+#  images: true           # frames of every image tool, false, or a list: [drill]
+#  image_format: jpeg     # jpeg | png (lossless: re-tracking is bit-exact)
+#  jpeg_quality: 90
+#  max_file_mb: 0         # a new .db3 past this size (0 = never)
+#  max_file_duration_s: 0 # ... or after this long (0 = never)
+#  queue_mb: 256          # frames waiting for the encoder (raw size); more are dropped and counted
+
 tools:
   # One pipeline (capture -> detect -> track -> publish) per tool, each on
   # its own threads.
@@ -62,7 +78,8 @@ tools:
     # origin), tum:FILE (replays a TUM trajectory of T_beam_camera). Image
     # sources (tracked with the marker tracker against the store's maps; need
     # calibration): v4l2:/dev/videoN, a video file, an image folder, or a
-    # registered scheme such as synthetic:SCENE.json.
+    # registered scheme such as synthetic:SCENE.json or bag:SESSION:TOOL (a
+    # recording's frames, keeping their recorded exposure times).
     source: orbit:0.5
     fps: 30                   # frames per second (replays and synthetic sources)
     calibration: ""           # OpenCV FileStorage YAML (image sources)

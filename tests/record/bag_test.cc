@@ -26,6 +26,7 @@
 #include "server/record/bag_writer.h"
 #include "server/record/cdr.h"
 #include "server/record/recorder.h"
+#include "server/service/kerfd_config.h"
 #include "tests/support/test_env.h"
 
 namespace kerf::record {
@@ -431,6 +432,41 @@ TEST(BagFaultTest, FullDiskIsReportedAndPushGoesOn) {
   EXPECT_NE(error.find("full"), std::string::npos) << error;
   EXPECT_TRUE(j["read_ok"].get<bool>()) << j["read_error"];
   EXPECT_GT(j["read_count"].get<uint64_t>(), 10u);
+}
+
+TEST(RecordConfigTest, ParsesTheRecordSectionAndNamesBadKeys) {
+  const std::string tools = "tools:\n  - {tool_id: drill, source: 'orbit:0.4'}\n";
+  service::KerfdConfig c;
+  Status s = service::ParseKerfdConfig(
+      tools + "record: {path: rec, session: s1, images: [drill], image_format: png, max_file_mb: 50}\n",
+      "k.yaml", "/base", &c);
+  ASSERT_TRUE(s.ok()) << s.message();
+  EXPECT_TRUE(c.record.enabled);
+  EXPECT_EQ(c.record.path, "/base/rec");
+  EXPECT_EQ(c.record.session, "s1");
+  EXPECT_EQ(c.record.image_tools, std::vector<std::string>{"drill"});
+  EXPECT_EQ(c.record.image_format, "png");
+  EXPECT_EQ(c.record.max_file_mb, 50.0);
+  service::KerfdConfig off;
+  ASSERT_TRUE(service::ParseKerfdConfig(tools, "k.yaml", "", &off).ok());
+  EXPECT_FALSE(off.record.enabled);
+  service::KerfdConfig defaults;
+  ASSERT_TRUE(service::ParseKerfdConfig(tools + "record:\n", "k.yaml", "/b", &defaults).ok());
+  EXPECT_TRUE(defaults.record.enabled);
+  EXPECT_EQ(defaults.record.path, "/b/recordings");
+  EXPECT_TRUE(defaults.record.images);
+  for (const auto& [yaml, key] : std::vector<std::pair<std::string, std::string>>{
+           {"record: {image_format: gif}\n", "record.image_format"},
+           {"record: {jpeg_quality: 0}\n", "record.jpeg_quality"},
+           {"record: {queue_mb: 0}\n", "record.queue_mb"},
+           {"record: {session: a/b}\n", "record.session"},
+           {"record: {colour: red}\n", "record.colour"},
+           {"record: [1]\n", "record"}}) {
+    service::KerfdConfig bad;
+    s = service::ParseKerfdConfig(tools + yaml, "k.yaml", "", &bad);
+    EXPECT_FALSE(s.ok()) << yaml;
+    EXPECT_NE(s.message().find(key), std::string::npos) << s.message();
+  }
 }
 
 }  // namespace
