@@ -225,6 +225,7 @@ Status BagWriter::Commit() {
       batch_messages_ = 0;
       return s;
     }
+    ++committed_batches_;
   }
   if (Now() - last_metadata_ >= options_.metadata_period_s) return WriteMetadata();
   return Status::Ok();

@@ -79,6 +79,8 @@ class BagWriter {
   uint64_t message_count() const { return total_messages_; }
   // Messages lost because their batch could not be committed (disk full).
   uint64_t lost_messages() const { return lost_messages_; }
+  // Batches committed so far (a recovery after a write error shows here).
+  uint64_t committed_batches() const { return committed_batches_; }
   int64_t bytes_written() const { return total_bytes_; }
 
  private:
@@ -119,6 +121,7 @@ class BagWriter {
   RecordingCounters counters_;
   bool closed_ = false;
   uint64_t lost_messages_ = 0;
+  uint64_t committed_batches_ = 0;
   // The counts as of the open batch's BEGIN, restored when it rolls back.
   struct Committed {
     std::vector<uint64_t> topic_counts;

@@ -1,5 +1,10 @@
 #include "server/record/recorder.h"
 
+#include <pthread.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include <chrono>
 
 namespace kerf::record {
@@ -93,18 +98,24 @@ void Recorder::WriteOne(RecordMessage& m) {
   if (!s.ok()) {
     Fail(s, std::max<uint64_t>(lost, 1));
     next_retry_ = SteadyNow() + options_.retry_period_s;
+    batches_at_error_ = writer_->committed_batches();
     return;
   }
   std::lock_guard<std::mutex> lock(mutex_);
   stats_.written = writer_->message_count();
   stats_.bytes = writer_->bytes_written();
-  if (next_retry_ > 0) {  // recovered
+  // Recovered once a batch commits after the error (an insert alone says
+  // nothing: a full disk fails at COMMIT).
+  if (next_retry_ > 0 && writer_->committed_batches() > batches_at_error_) {
     stats_.error.clear();
     next_retry_ = 0.0;
   }
 }
 
 void Recorder::WriterLoop() {
+  pthread_setname_np(pthread_self(), "kerf-record");  // per-thread CPU in benchmarks
+  if (options_.writer_nice != 0)
+    setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), options_.writer_nice);
   while (true) {
     RecordMessage m;
     bool have = false;
@@ -135,6 +146,7 @@ void Recorder::WriterLoop() {
       if (!s.ok()) {
         Fail(s, writer_->lost_messages() - lost_before);
         next_retry_ = SteadyNow() + options_.retry_period_s;
+        batches_at_error_ = writer_->committed_batches();
       }
     }
   }

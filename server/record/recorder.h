@@ -30,6 +30,9 @@ struct RecorderOptions {
   size_t queue_bytes = 64u * 1024 * 1024;  // bytes waiting (encoded size for ready messages)
   double retry_period_s = 1.0;             // after a write error
   double duration_s = 0.0;                 // stop recording after this long (0 = until Stop)
+  // Nice value of the writer thread (Linux: per thread): image encoding and
+  // SQLite yield to the tool pipelines on a busy machine.
+  int writer_nice = 10;
   Status Check() const;
 };
 
@@ -79,6 +82,7 @@ class Recorder {
   std::map<std::string, int> topic_handles_;
   double start_time_ = 0.0;
   double next_retry_ = 0.0;
+  uint64_t batches_at_error_ = 0;
 
   mutable std::mutex mutex_;
   std::condition_variable cv_;

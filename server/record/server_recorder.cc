@@ -187,7 +187,7 @@ void ServerRecorder::OnPose(const service::PoseOut& pose, double /*publish_time*
     msg.data._release = false;
     return CdrSerialize(&sensor_msgs_msg_dds__CompressedImage__desc, &msg, out);
   };
-  recorder_->Push(std::move(m));
+  if (!recorder_->Push(std::move(m))) return;  // dropped (counted): no camera_info either
 
   const auto camera = options_.cameras.find(pose.tool_id);
   if (camera == options_.cameras.end()) return;

@@ -438,7 +438,8 @@ TEST(RecordConfigTest, ParsesTheRecordSectionAndNamesBadKeys) {
   const std::string tools = "tools:\n  - {tool_id: drill, source: 'orbit:0.4'}\n";
   service::KerfdConfig c;
   Status s = service::ParseKerfdConfig(
-      tools + "record: {path: rec, session: s1, images: [drill], image_format: png, max_file_mb: 50}\n",
+      tools +
+          "record: {path: rec, session: s1, images: [drill], image_format: png, max_file_mb: 50}\n",
       "k.yaml", "/base", &c);
   ASSERT_TRUE(s.ok()) << s.message();
   EXPECT_TRUE(c.record.enabled);

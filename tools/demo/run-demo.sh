@@ -16,6 +16,8 @@
 #      clients: kerf watch (fps, capture -> client latency, live accuracy
 #      against the rendered ground truth) and kerf-monitor (the beam's contours
 #      and the tool cameras in a 3D view, written as a video and a picture)
+#      kerfd records the live phase (poses, meshes, status, the drill's and
+#      saw's frames) as a ROS 2 bag: out/demo/recordings/live
 #   7. print a summary; exit non-zero if any step failed
 #
 #   usage: tools/demo/run-demo.sh [BUILD_DIR]      (default build/release)
@@ -138,6 +140,12 @@ dds:
 ros2: true
 store: $STORE
 status_period_s: 1.0
+# The live phase is recorded as a ROS 2 bag (docs/formats.md "Recordings").
+record:
+  path: $OUT/recordings
+  session: live
+  images: [drill, saw]
+  jpeg_quality: 80
 tools:
 EOF
   kerfd_tool drill drill 30 auto
@@ -183,6 +191,9 @@ tail -n 1 "$LOG/monitor.log" | sed 's/^/  /'
 kill -TERM $KERFD_PID 2>/dev/null || true
 wait $KERFD_PID || fail "kerfd did not shut down cleanly (see $LOG/kerfd.log)"
 trap - EXIT
+BAG="$OUT/recordings/live"
+"$KERF" bag info "$BAG" >"$OUT/recording-info.txt" 2>"$LOG/bag-info.log" ||
+  fail "kerf bag info (see $LOG/bag-info.log)"
 
 step "7/7 summary"
 # Live accuracy: the poses kerf watch received, matched to the rendered ground
@@ -265,4 +276,6 @@ print(f"               monitor (kerf-monitor: beam contours + tool cameras, 3D v
 print(f"               live poses {out}/watch.txt, logs {out}/logs")
 sys.exit(0 if ok else 1)
 PY
+echo "recording    : $BAG (ROS 2 bag: kerf bag info, kerf replay, ros2 bag info; kerf track --input bag:$BAG:drill)"
+grep -E "^(Duration|Messages|Dropped):" "$OUT/recording-info.txt" | sed 's/^/               /'
 step "done in $(($(date +%s) - T0)) s"
