@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "server/core/status.h"
+#include "server/service/record_config.h"
 #include "server/service/web_config.h"
 
 namespace kerf::service {
@@ -49,6 +50,7 @@ struct KerfdConfig {
   int mapping_queue = 64;
   std::vector<ToolConfig> tools;
   WebConfig web;  // `web:` (the workshop screen); off when the section is absent
+  RecordConfig record;  // `record:` (kerfd records its session); off when absent
 };
 
 // Relative paths in the file (store, dds config, sources, calibrations) are
