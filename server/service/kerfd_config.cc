@@ -28,7 +28,7 @@ std::string Resolve(const std::string& base_dir, const std::string& path) {
 std::string ResolveSource(const std::string& base_dir, const std::string& source) {
   if (IsSourceUrl(source)) return source;
   if (source.rfind("synthetic:builtin:", 0) == 0) return source;
-  for (const char* scheme : {"tum:", "synthetic:"}) {
+  for (const char* scheme : {"tum:", "synthetic:", "bag:"}) {
     const std::string s(scheme);
     if (source.rfind(s, 0) == 0) return s + Resolve(base_dir, source.substr(s.size()));
   }
@@ -60,6 +60,39 @@ Status CheckKeys(const YAML::Node& node, const std::set<std::string>& known,
     if (!known.count(key)) return Status::Error(where + key + ": unknown key");
   }
   return Status::Ok();
+}
+
+// `record:` (absent: no recording). `record: {}` records to ./recordings.
+Status ParseRecordConfig(const YAML::Node& node, const std::string& top,
+                         const std::string& base_dir, RecordConfig* r) {
+  if (!node) return Status::Ok();
+  const std::string where = top + "record.";
+  if (!node.IsMap() && !node.IsNull()) return Status::Error(top + "record: expected a mapping");
+  r->enabled = true;
+  if (node.IsMap()) {
+    KERF_RETURN_IF_ERROR(CheckKeys(node,
+                                   {"path", "session", "images", "image_format", "jpeg_quality",
+                                    "max_file_mb", "max_file_duration_s", "queue_mb"},
+                                   where));
+    KERF_RETURN_IF_ERROR(Get(node, "path", where, &r->path));
+    KERF_RETURN_IF_ERROR(Get(node, "session", where, &r->session));
+    if (const YAML::Node images = node["images"]) {
+      if (images.IsSequence()) {
+        KERF_RETURN_IF_ERROR(Get(node, "images", where, &r->image_tools));
+        r->images = !r->image_tools.empty();
+      } else {
+        KERF_RETURN_IF_ERROR(Get(node, "images", where, &r->images));
+      }
+    }
+    KERF_RETURN_IF_ERROR(Get(node, "image_format", where, &r->image_format));
+    KERF_RETURN_IF_ERROR(Get(node, "jpeg_quality", where, &r->jpeg_quality));
+    KERF_RETURN_IF_ERROR(Get(node, "max_file_mb", where, &r->max_file_mb));
+    KERF_RETURN_IF_ERROR(Get(node, "max_file_duration_s", where, &r->max_file_duration_s));
+    KERF_RETURN_IF_ERROR(Get(node, "queue_mb", where, &r->queue_mb));
+  }
+  r->path = Resolve(base_dir, r->path);
+  const Status checked = r->Check();
+  return checked.ok() ? checked : Status::Error(top + checked.message());
 }
 
 // `web:` (absent: the web view is off). `web: {}` serves on the defaults.
@@ -138,10 +171,11 @@ Status ParseKerfdConfigUnguarded(const std::string& text, const std::string& nam
   }
   if (!root.IsMap()) return Status::Error(name + ": expected a mapping at the top level");
   const std::string top = name + ": ";
-  KERF_RETURN_IF_ERROR(CheckKeys(root,
-                                 {"server_id", "log_level", "dds", "ros2", "store",
-                                  "status_period_s", "mapping_keypoints", "tools", "web"},
-                                 top));
+  KERF_RETURN_IF_ERROR(
+      CheckKeys(root,
+                {"server_id", "log_level", "dds", "ros2", "store", "status_period_s",
+                 "mapping_keypoints", "scheduling", "tools", "web", "record"},
+                top));
   KERF_RETURN_IF_ERROR(Get(root, "server_id", top, &c->server_id));
   KERF_RETURN_IF_ERROR(Get(root, "log_level", top, &c->log_level));
   KERF_RETURN_IF_ERROR(Get(root, "ros2", top, &c->ros2));
@@ -166,7 +200,33 @@ Status ParseKerfdConfigUnguarded(const std::string& text, const std::string& nam
     if (c->domain < -1 || c->domain > 230) return Status::Error(where + "domain: must be 0..230");
     c->dds_config = Resolve(base_dir, c->dds_config);
   }
+  if (const YAML::Node sched = root["scheduling"]) {
+    const std::string where = top + "scheduling.";
+    if (!sched.IsMap()) return Status::Error(top + "scheduling: expected a mapping");
+    KERF_RETURN_IF_ERROR(
+        CheckKeys(sched, {"tool_nice", "tool_realtime", "mapping_nice", "mapping_queue"}, where));
+    KERF_RETURN_IF_ERROR(Get(sched, "tool_nice", where, &c->tool_nice));
+    KERF_RETURN_IF_ERROR(Get(sched, "tool_realtime", where, &c->tool_realtime));
+    if (c->tool_realtime < 0 || c->tool_realtime > 99) {
+      return Status::Error(where + "tool_realtime: must be 0 (off) or a SCHED_RR priority 1..99");
+    }
+    KERF_RETURN_IF_ERROR(Get(sched, "mapping_nice", where, &c->mapping_nice));
+    KERF_RETURN_IF_ERROR(Get(sched, "mapping_queue", where, &c->mapping_queue));
+    for (const auto& [key, nice] : {std::pair<const char*, int>{"tool_nice", c->tool_nice},
+                                    {"mapping_nice", c->mapping_nice}}) {
+      if (nice < -20 || nice > 19) return Status::Error(where + key + ": must be -20..19");
+    }
+    if (c->mapping_nice < c->tool_nice) {
+      return Status::Error(where +
+                           "mapping_nice: must be >= tool_nice (mapping runs below the "
+                           "tools' pipelines)");
+    }
+    if (c->mapping_queue < 3 || c->mapping_queue > 4096) {
+      return Status::Error(where + "mapping_queue: must be 3..4096 frames");
+    }
+  }
   KERF_RETURN_IF_ERROR(ParseWebConfig(root["web"], top, base_dir, &c->web));
+  KERF_RETURN_IF_ERROR(ParseRecordConfig(root["record"], top, base_dir, &c->record));
   const YAML::Node tools = root["tools"];
   if (!tools || !tools.IsSequence() || tools.size() == 0) {
     return Status::Error(top + "tools: expected a non-empty list");

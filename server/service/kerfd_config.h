@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "server/core/status.h"
+#include "server/service/record_config.h"
 #include "server/service/web_config.h"
 
 namespace kerf::service {
@@ -39,8 +40,17 @@ struct KerfdConfig {
   std::string store;  // store folder ("" = empty in-memory store)
   double status_period_s = 1.0;
   bool mapping_keypoints = true;  // hybrid ORB keypoints in live mapping
+  // `scheduling:` (thread_priority.h): the tools' capture and processing
+  // threads first (a negative nice needs CAP_SYS_NICE or RLIMIT_NICE; refused,
+  // they stay at 0 and the log says so), mapping sessions and map finishing
+  // below them as SCHED_BATCH; frames waiting for a live mapping session.
+  int tool_nice = -5;
+  int tool_realtime = 0;  // SCHED_RR priority of the tools' threads (0: off)
+  int mapping_nice = 5;
+  int mapping_queue = 64;
   std::vector<ToolConfig> tools;
   WebConfig web;  // `web:` (the workshop screen); off when the section is absent
+  RecordConfig record;  // `record:` (kerfd records its session); off when absent
 };
 
 // Relative paths in the file (store, dds config, sources, calibrations) are

@@ -33,6 +33,9 @@ struct PoseServiceOptions {
   ServiceDdsOptions dds;
   double status_period_s = 1.0;  // kerf/status rate
   std::string version = "0.1.0";
+  // The thread that finishes maps (global BA, mesh): below the tools
+  // (thread_priority.h).
+  ThreadPriority mapping_priority{5, true, 0};
 };
 
 struct ToolSpec {
@@ -55,6 +58,9 @@ class PoseService {
   // Before Start(): also tells `observer` (not owned; outlives Stop()) every
   // pose, mesh, reply and status (service_observer.h).
   void AddObserver(ServiceObserver* observer);
+  // Before Start(): every DDS sample the service writes, serialized by the
+  // tap's owner (kerfd's recorder; service_dds.h).
+  void SetSampleTap(ServiceDds::SampleTap tap) { dds_.SetSampleTap(std::move(tap)); }
   // Opens DDS, publishes every stored beam's mesh, starts the tools and the
   // request, status and mapping threads.
   Status Start();

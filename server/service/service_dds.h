@@ -3,11 +3,13 @@
 // generated C types; knows nothing of tools' threads or the store.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "server/service/beam_catalog.h"
+#include "server/service/load_report.h"
 #include "server/service/requests.h"
 #include "server/service/tool_session.h"
 
@@ -25,6 +27,7 @@ struct ServerStatusOut {
   uint32_t num_beams = 0;
   bool mapping_busy = false;
   std::vector<ToolSnapshot> tools;
+  LoadReport load;  // one ToolLoad per tool, same order
 };
 
 class ServiceDds {
@@ -33,6 +36,13 @@ class ServiceDds {
   ~ServiceDds();
   ServiceDds(const ServiceDds&) = delete;
   ServiceDds& operator=(const ServiceDds&) = delete;
+
+  // Told every sample right after its DDS write: the DDS topic name, the
+  // generated type descriptor (a `const dds_topic_descriptor_t*`, opaque
+  // here) and the sample as written. kerfd's recorder (server/record)
+  // serializes what went out. Runs on the publishing thread: must return at once.
+  using SampleTap = std::function<void(const char* topic, const void* type, const void* sample)>;
+  void SetSampleTap(SampleTap tap) { tap_ = std::move(tap); }  // before Open()
 
   // Creates the participant and every writer/reader; `tool_ids` get their
   // ROS 2 pose topics. Errors name the entity.
@@ -55,6 +65,7 @@ class ServiceDds {
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
+  SampleTap tap_;
 };
 
 }  // namespace kerf::service

@@ -22,6 +22,7 @@ ToolSession::ToolSession(ToolSessionOptions options, std::unique_ptr<FrameSource
   tracker_ = ContainFrameTracker(std::move(tracker_), options_.tool_id, log_);
   if (!options_.initial_beam.empty()) {
     target_beam_ = options_.initial_beam;
+    target_version_ = options_.initial_version;
     target_changed_ = true;
   }
 }
@@ -57,7 +58,21 @@ void ToolSession::SetCamera(int state, const std::string& message) {
   camera_message_ = message;
 }
 
+void ToolSession::ApplyPriority(const char* thread) {
+  if (options_.priority.nice == 0 && !options_.priority.batch && options_.priority.realtime == 0) {
+    return;
+  }
+  const Status s = SetCurrentThreadPriority(options_.priority);
+  if (!s.ok()) log_(4, "tool " + options_.tool_id + ": " + thread + " thread: " + s.message());
+}
+
+void ToolSession::RecordCost(double published_at, double wall_start, double cpu_start) {
+  process_wall_.Add(published_at, wire::NowUnixSeconds() - wall_start);
+  process_cpu_.Add(published_at, CurrentThreadCpuSeconds() - cpu_start);
+}
+
 void ToolSession::CaptureLoop() {
+  ApplyPriority("capture");
   bool open = false;
   while (!stop_) {
     if (!open) {
@@ -109,9 +124,12 @@ void ToolSession::CaptureLoop() {
 }
 
 void ToolSession::ProcessLoop() {
+  ApplyPriority("processing");
   while (!stop_) {
     std::optional<Frame> frame = queue_.Pop(std::chrono::milliseconds(100));
     if (!frame) continue;
+    const double wall_start = wire::NowUnixSeconds();
+    const double cpu_start = CurrentThreadCpuSeconds();
 
     // Apply a pending relocalisation on this thread: the tracker is only ever
     // touched here.
@@ -145,6 +163,7 @@ void ToolSession::ProcessLoop() {
       out.result.state = kTrackingMapping;
       const double published_at = publish_ ? publish_(out) : wire::NowUnixSeconds();
       latency_.Add(published_at, published_at - frame->exposure_time);
+      RecordCost(published_at, wall_start, cpu_start);
       std::lock_guard<std::mutex> lock(mutex_);
       ++published_;
       continue;
@@ -184,6 +203,8 @@ void ToolSession::ProcessLoop() {
         out.result.markers_used = 0;
         const double published_at = publish_ ? publish_(out) : wire::NowUnixSeconds();
         latency_.Add(published_at, published_at - frame->exposure_time);
+        RecordCost(published_at, wall_start, cpu_start);
+        RecordCost(published_at, wall_start, cpu_start);
         std::lock_guard<std::mutex> lock(mutex_);
         ++published_;
         continue;
@@ -213,6 +234,7 @@ void ToolSession::ProcessLoop() {
     out.image = frame->payload;
     const double published_at = publish_ ? publish_(out) : wire::NowUnixSeconds();
     latency_.Add(published_at, published_at - frame->exposure_time);
+    RecordCost(published_at, wall_start, cpu_start);
     std::lock_guard<std::mutex> lock(mutex_);
     state_ = out.result.state;
     ++published_;
@@ -261,6 +283,9 @@ bool ToolSession::mapping() const {
 ToolSnapshot ToolSession::Snapshot() const {
   ToolSnapshot s;
   s.latency = latency_.Summarize();
+  s.process_wall = process_wall_.Summarize();
+  s.process_cpu = process_cpu_.Summarize();
+  s.fps_target = options_.fps;
   s.frames_dropped = queue_.dropped();
   s.tool_id = options_.tool_id;
   s.camera_uri = source_->uri();

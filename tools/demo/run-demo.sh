@@ -18,17 +18,24 @@
 #      and the tool cameras in a 3D view, written as a video and a picture);
 #      kerfd also serves the workshop screen (web view: 3D, AR per tool,
 #      status) on loopback: its URL is printed, and a headless Chromium
-#      takes web-3d.png and web-ar-<tool>.png from it
+#      takes web-3d.png and web-ar-<tool>.png from it; kerfd records the
+#      live phase (poses, meshes, status, the drill's and saw's frames) as a
+#      ROS 2 bag: out/demo/recordings/live
 #   7. print a summary; exit non-zero if any step failed
 #
 #   usage: tools/demo/run-demo.sh [BUILD_DIR]      (default build/release)
 #   KERF_DEMO_OUT     output folder (default out/demo)
 #   KERF_DEMO_STREAM  seconds of live streaming (default 12)
+#   KERF_DEMO_HOG     CPU hogs beside the live phase (step 6; default 0): that
+#                     many busy processes at nice 0 (stress-ng --cpu N when
+#                     installed), bounded by a timeout and stopped with the
+#                     step - the demo must pass with them (#13, "Under load")
 set -euo pipefail
 
 BUILD=${1:-build/release}
 OUT=${KERF_DEMO_OUT:-out/demo}
 STREAM_S=${KERF_DEMO_STREAM:-12}
+HOGS=${KERF_DEMO_HOG:-0}
 HERE=$(cd "$(dirname "$0")/../.." && pwd)
 KERF="$BUILD/tools/kerf/kerf"
 KERFD="$BUILD/server/service/kerfd/kerfd"
@@ -143,21 +150,56 @@ store: $STORE
 status_period_s: 1.0
 web:
   listen: ${KERF_DEMO_WEB:-127.0.0.1:0}
+# The live phase is recorded as a ROS 2 bag (docs/formats.md "Recordings").
+record:
+  path: $OUT/recordings
+  session: live
+  images: [drill, saw]
+  jpeg_quality: 80
 tools:
 EOF
   kerfd_tool drill drill 30 auto
   kerfd_tool saw saw 30 auto
   kerfd_tool mapper mapping 15 '""' # no beam: it maps one on request
 } >"$OUT/kerfd.yaml"
-"$KERFD" --config "$OUT/kerfd.yaml" --run-for $((STREAM_S + 200)) >"$LOG/kerfd.log" 2>&1 &
+# Bounded CPU hogs beside the live phase (KERF_DEMO_HOG): they stop by
+# themselves after the step's longest possible run, and when the step ends.
+HOG_PIDS=()
+HOG_S=$((STREAM_S + 600))
+start_hogs() {
+  [[ $HOGS -gt 0 ]] || return 0
+  if command -v stress-ng >/dev/null; then
+    stress-ng --cpu "$HOGS" --timeout "${HOG_S}s" --quiet >"$LOG/hogs.log" 2>&1 &
+    HOG_PIDS+=($!)
+  else
+    for _ in $(seq "$HOGS"); do
+      timeout "$HOG_S" sh -c 'while :; do :; done' &
+      HOG_PIDS+=($!)
+    done
+  fi
+  echo "  $HOGS CPU hogs beside kerfd (at most ${HOG_S} s), load average $(cut -d' ' -f1-3 /proc/loadavg)"
+}
+stop_hogs() {
+  [[ ${#HOG_PIDS[@]} -gt 0 ]] || return 0
+  kill "${HOG_PIDS[@]}" 2>/dev/null || true
+  wait "${HOG_PIDS[@]}" 2>/dev/null || true
+  HOG_PIDS=()
+}
+start_hogs
+# --run-for is only a ceiling (the demo stops kerfd itself): a loaded machine
+# takes minutes to map and reconstruct.
+"$KERFD" --config "$OUT/kerfd.yaml" --run-for $((STREAM_S + 600)) >"$LOG/kerfd.log" 2>&1 &
 KERFD_PID=$!
-trap 'kill $KERFD_PID 2>/dev/null || true' EXIT
+trap 'kill $KERFD_PID 2>/dev/null || true; stop_hogs' EXIT
 request() {  # request KIND ARGS...: one request; its reply goes to requests.txt
-  if ! "$KERF" request "$@" --domain "$DOMAIN" --wait 15 >>"$OUT/requests.txt" 2>>"$LOG/requests.log"; then
-    tail -n 1 "$OUT/requests.txt" >&2
+  local reply
+  if ! reply=$("$KERF" request "$@" --domain "$DOMAIN" --wait 15 2>>"$LOG/requests.log"); then
+    echo "$reply" >>"$OUT/requests.txt"
+    echo "$reply" >&2
     fail "kerf request $* (see $LOG/requests.log, $LOG/kerfd.log)"
   fi
-  tail -n 1 "$OUT/requests.txt" | sed 's/^/  /'
+  echo "$reply" >>"$OUT/requests.txt"
+  echo "$reply" | sed 's/^/  /'
 }
 wait_poses() {  # wait_poses TOOL N SECONDS: until TOOL has published N more poses
   "$KERF" watch --domain "$DOMAIN" --tool "$1" --count "$2" --duration "$3" --wait 15 \
@@ -184,17 +226,24 @@ request relocalize --tool saw --beam auto
 "$MONITOR" --domain "$DOMAIN" --wait 15 --duration "$STREAM_S" --fps 15 --video "$OUT/monitor.mp4" \
   --last "$OUT/monitor.png" --view "$OUT/monitor-view.json" >"$LOG/monitor.log" 2>&1 &
 MONITOR_PID=$!
-"$KERF" watch --domain "$DOMAIN" --wait 15 --duration "$STREAM_S" >"$OUT/watch.txt" 2>"$LOG/watch.log" ||
-  fail "kerf watch (see $LOG/watch.log, $LOG/kerfd.log)"
+"$KERF" watch --domain "$DOMAIN" --wait 15 --duration "$STREAM_S" --status --give-up 10 \
+  >"$OUT/watch.txt" 2>"$LOG/watch.log" || fail "kerf watch (see $LOG/watch.log, $LOG/kerfd.log)"
 wait $MONITOR_PID || fail "kerf-monitor (see $LOG/monitor.log)"
 tail -n 1 "$LOG/monitor.log" | sed 's/^/  /'
+# The server's own view of the stream: does the machine keep up?
+grep '^status ' "$LOG/watch.log" | tail -n 4 | sed 's/^/  /' || true
+[[ $HOGS -gt 0 ]] && echo "  load average with $HOGS hogs: $(cut -d' ' -f1-3 /proc/loadavg)"
 # The workshop screen as a person sees it: headless Chromium on the web view.
 /usr/bin/python3 "$HERE/tools/demo/web_screenshots.py" "$WEB_URL" "$OUT" drill saw >"$LOG/web.log" 2>&1 ||
   fail "web view screenshots (see $LOG/web.log, $LOG/kerfd.log)"
 sed 's/^/  /' "$LOG/web.log"
 kill -TERM $KERFD_PID 2>/dev/null || true
 wait $KERFD_PID || fail "kerfd did not shut down cleanly (see $LOG/kerfd.log)"
+stop_hogs
 trap - EXIT
+BAG="$OUT/recordings/live"
+"$KERF" bag info "$BAG" >"$OUT/recording-info.txt" 2>"$LOG/bag-info.log" ||
+  fail "kerf bag info (see $LOG/bag-info.log)"
 
 step "7/7 summary"
 # Live accuracy: the poses kerf watch received, matched to the rendered ground
@@ -270,6 +319,9 @@ for tool in ("drill", "saw"):
           f"vs ground truth pos {live['mean']:.3f} mm (max {live['max']:.3f}), rot {live_rot['mean']:.3f} deg")
 print("requests     : " + "; ".join(l.strip() for l in open(os.path.join(out, "requests.txt"))
                                   if l.strip() and not l.startswith(" ")))
+finish = [l.strip() for l in open(os.path.join(out, "requests.txt")) if l.startswith("finish-mapping")]
+if finish:
+    print("live map     : " + finish[-1].split(" - ", 1)[-1])
 print(f"wrote        : mesh {out}/beam.ply (picture {out}/beam.png); store {out}/store (kerfd's mapped version too)")
 print(f"               overlay videos (kerf track --overlay) {out}/drill-overlay.mp4, {out}/saw-overlay.mp4")
 print(f"               monitor (kerf-monitor: beam contours + tool cameras, 3D view) {out}/monitor.mp4, "
@@ -277,6 +329,8 @@ print(f"               monitor (kerf-monitor: beam contours + tool cameras, 3D v
 print(f"               live poses {out}/watch.txt, logs {out}/logs")
 sys.exit(0 if ok else 1)
 PY
+echo "recording    : $BAG (ROS 2 bag: kerf bag info, kerf replay, ros2 bag info; kerf track --input bag:$BAG:drill)"
+grep -E "^(Duration|Messages|Dropped):" "$OUT/recording-info.txt" | sed 's/^/               /'
 echo "web view     : $WEB_URL (3d, ar/drill, ar/saw, status; served while kerfd ran); headless Chromium"
 echo "               screenshots $OUT/web-3d.png, $OUT/web-ar-drill.png, $OUT/web-ar-saw.png"
 sed 's/^/               /' "$LOG/web.log"

@@ -13,6 +13,8 @@
 #include "server/core/calibration_io.h"
 #include "server/reconstruct/beam_reconstruction.h"
 #include "server/reconstruct/reconstruct_io.h"
+#include "server/record/bag_image_source.h"
+#include "server/record/server_recorder.h"
 #include "server/service/beam_catalog.h"
 #include "server/service/engine/image_pipeline.h"
 #include "server/service/engine/mapping_engine.h"
@@ -93,6 +95,9 @@ int Run(int argc, char** argv) {
   // `source: synthetic:SCENE.json` renders the synthetic workshop on the fly.
   s = kerf::synth::RegisterSyntheticImageSource();
   if (!s.ok()) logger.Log(4, s.message());
+  // `source: bag:SESSION:TOOL` replays a recording's frames.
+  s = kerf::record::RegisterBagImageSource();
+  if (!s.ok()) logger.Log(4, s.message());
 
   // Image sources: the marker tracker against the store's maps. Each image
   // tool can also map beams into the store (mapping_engine.h), with the mesh
@@ -103,6 +108,9 @@ int Run(int argc, char** argv) {
   mapping_options.log = log;
   mapping_options.keypoints = config.mapping_keypoints;
   mapping_options.reconstruct = ReconstructMappedBeam;
+  const ThreadPriority mapping_priority{config.mapping_nice, true, 0};
+  mapping_options.worker_priority = mapping_priority;
+  mapping_options.queue_frames = static_cast<size_t>(config.mapping_queue);
   auto mapping = std::make_shared<MappingEngine>(mapping_options);
   std::map<std::string, kerf::Camera> cameras;  // image tools (the web view's AR)
   auto images = [&store_root, &mapping, &logger, &cameras](const ToolConfig& t,
@@ -131,6 +139,8 @@ int Run(int argc, char** argv) {
       logger.Log(3, config_path + ": " + s.message());
       return 2;
     }
+    spec.session.priority.nice = config.tool_nice;
+    spec.session.priority.realtime = config.tool_realtime;
     specs.push_back(std::move(spec));
   }
   if (check_only) {
@@ -179,6 +189,7 @@ int Run(int argc, char** argv) {
   options.dds.ros2 = config.ros2;
   options.status_period_s = config.status_period_s;
   options.version = KERF_VERSION;
+  options.mapping_priority = mapping_priority;
   // Without a store or image tools there is nothing to map with: mapping
   // requests then get REPLY_NOT_AVAILABLE with a message saying so.
   PoseService service(options, catalog, mapping->num_tools() > 0 ? mapping : nullptr, log);
@@ -218,6 +229,23 @@ int Run(int argc, char** argv) {
       return 1;
     }
   }
+  // `record:`: the session into a ROS 2 bag (server/record/server_recorder.h).
+  std::unique_ptr<kerf::record::ServerRecorder> recorder;
+  if (config.record.enabled) {
+    kerf::record::ServerRecorderOptions ro;
+    ro.config = config.record;
+    ro.server_id = config.server_id;
+    ro.domain_id = config.domain;
+    ro.cameras = cameras;
+    s = kerf::record::ServerRecorder::Start(ro, &recorder);
+    if (!s.ok()) {
+      logger.Log(3, config_path + ": " + s.message());
+      return 1;
+    }
+    service.SetSampleTap(recorder->Tap());
+    service.AddObserver(recorder.get());
+    logger.Log(6, "recording to " + recorder->folder());
+  }
   s = service.Start();
   if (!s.ok()) {
     logger.Log(3, s.message());
@@ -239,6 +267,15 @@ int Run(int argc, char** argv) {
   sd_notify(0, "STOPPING=1");
   if (web) web->Stop();  // first: its requests call into the service
   service.Stop();
+  if (recorder) {
+    s = recorder->Stop();
+    const kerf::record::RecorderStats st = recorder->Stats();
+    logger.Log(s.ok() && st.error.empty() ? 6 : 4,
+               "recording " + recorder->folder() + ": " + std::to_string(st.written) +
+                   " messages, " + std::to_string(st.bytes / 1000000) + " MB, " +
+                   std::to_string(st.dropped) + " dropped, " + std::to_string(st.write_failures) +
+                   " lost to write errors" + (s.ok() ? "" : ": " + s.message()));
+  }
   return 0;
 }
 
