@@ -85,7 +85,7 @@ def run(args, work, mode, quality):
     client.terminate()
     client.wait(30)
     kerfd.terminate()
-    kerfd.wait(60)
+    kerfd.wait(120)
     row = {"mode": mode if mode != "jpeg" else f"jpeg q{quality}", "seconds": round(wall, 1),
            "load": round((load0 + load1) / 2, 1), "kerfd_cpu_percent": round(100 * cpu / wall, 1),
            "recorder_cpu_percent": round(100 * rec / wall, 1),

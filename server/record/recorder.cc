@@ -23,6 +23,7 @@ Status RecorderOptions::Check() const {
   if (queue_messages == 0) return Status::Error("recording: queue_messages must be > 0");
   if (queue_bytes == 0) return Status::Error("recording: queue_bytes must be > 0");
   if (!(retry_period_s > 0)) return Status::Error("recording: retry_period_s must be > 0");
+  if (stop_drain_s < 0) return Status::Error("recording: stop_drain_s must be >= 0");
   if (duration_s < 0) return Status::Error("recording: duration must be >= 0");
   return writer.Check().WithContext("recording");
 }
@@ -123,6 +124,18 @@ void Recorder::WriterLoop() {
       std::unique_lock<std::mutex> lock(mutex_);
       cv_.wait_for(lock, std::chrono::milliseconds(50),
                    [this] { return stopping_ || !queue_.empty(); });
+      if (stopping_ && !queue_.empty() && SteadyNow() > stop_deadline_) {
+        for (const RecordMessage& dropped : queue_) ++dropped_per_topic_[dropped.topic->name];
+        stats_.dropped += queue_.size();
+        queue_.clear();
+        queued_bytes_ = 0;
+      }
+      RecordingCounters counters;  // for metadata.yaml, the final one included
+      counters.dropped = stats_.dropped;
+      counters.write_failures = stats_.write_failures;
+      counters.last_error = stats_.error;
+      counters.dropped_per_topic = dropped_per_topic_;
+      writer_->SetCounters(counters);
       if (!queue_.empty()) {
         m = std::move(queue_.front());
         queue_.pop_front();
@@ -131,12 +144,6 @@ void Recorder::WriterLoop() {
       } else if (stopping_) {
         break;
       }
-      RecordingCounters counters;
-      counters.dropped = stats_.dropped;
-      counters.write_failures = stats_.write_failures;
-      counters.last_error = stats_.error;
-      counters.dropped_per_topic = dropped_per_topic_;
-      writer_->SetCounters(counters);
     }
     if (have) {
       WriteOne(m);
@@ -168,6 +175,7 @@ Status Recorder::Stop() {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     stopping_ = true;
+    stop_deadline_ = SteadyNow() + options_.stop_drain_s;
   }
   cv_.notify_one();
   if (thread_.joinable()) thread_.join();

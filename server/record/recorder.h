@@ -33,6 +33,9 @@ struct RecorderOptions {
   // Nice value of the writer thread (Linux: per thread): image encoding and
   // SQLite yield to the tool pipelines on a busy machine.
   int writer_nice = 10;
+  // Stop() writes what is queued for at most this long, then drops the rest
+  // (counted): a queue of frames to encode must not hold up a shutdown.
+  double stop_drain_s = 5.0;
   Status Check() const;
 };
 
@@ -82,6 +85,7 @@ class Recorder {
   std::map<std::string, int> topic_handles_;
   double start_time_ = 0.0;
   double next_retry_ = 0.0;
+  double stop_deadline_ = 0.0;
   uint64_t batches_at_error_ = 0;
 
   mutable std::mutex mutex_;
