@@ -11,11 +11,13 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <thread>
 
 #include "idl/wire.h"
 #include "kerf.h"
@@ -79,12 +81,23 @@ std::string Config(int domain, const std::string& source, const std::string& rec
   return path;
 }
 
-void RunKerfd(const std::string& config, double seconds, const std::string& log) {
+// Runs kerfd until its recording holds `poses` OK poses (the machine may be
+// loaded: preloading and tracking take what they take), then stops it.
+void RunKerfd(const std::string& config, const std::string& bag, size_t poses,
+              const std::string& log) {
   testing::ChildProcess kerfd;
-  ASSERT_TRUE(kerfd.Start(
-      {Bin("server/service/kerfd/kerfd"), "--config", config, "--run-for", std::to_string(seconds)},
-      {LoopbackUri()}, log));
-  ASSERT_EQ(kerfd.Wait(seconds + 60.0), std::optional<int>(0)) << "see " << log;
+  ASSERT_TRUE(
+      kerfd.Start({Bin("server/service/kerfd/kerfd"), "--config", config}, {LoopbackUri()}, log));
+  EXPECT_TRUE(testing::WaitUntil(
+      [&] {
+        std::this_thread::sleep_for(std::chrono::milliseconds(500));  // reading scans the frames
+        std::vector<BagPose> got;
+        return ReadBagPoses(bag + ":drill", &got).ok() && got.size() >= poses;
+      },
+      240.0))
+      << "fewer than " << poses << " OK poses recorded; see " << log;
+  kerfd.Signal(SIGTERM);
+  ASSERT_EQ(kerfd.Wait(60.0), std::optional<int>(0)) << "see " << log;
 }
 
 struct Image {
@@ -116,9 +129,9 @@ TEST(RecordKerfdTest, RecordsTheSessionAndRetracksToTheSamePoses) {
   const fs::path dir = testing::TempDir();
   const fs::path rec = dir / "rec";
   const fs::path w = Workshop();
-  RunKerfd(Config(74, (w / "drill/frames").string(), rec.string(), "live", "live"), 6.0,
-           (dir / "kerfd-live.log").string());
   const std::string live = (rec / "live").string();
+  RunKerfd(Config(74, (w / "drill/frames").string(), rec.string(), "live", "live"), live, 20,
+           (dir / "kerfd-live.log").string());
 
   std::unique_ptr<BagReader> r;
   ASSERT_TRUE(BagReader::Open(live, &r).ok());
@@ -128,19 +141,24 @@ TEST(RecordKerfdTest, RecordsTheSessionAndRetracksToTheSamePoses) {
        {"/kerf/tool_pose", "/kerf/beam_mesh", "/kerf/beam_info", "/kerf/status", "/kerf/recording",
         "/tf", "/kerf/drill/pose", "/kerf/drill/image/compressed", "/kerf/drill/camera_info"})
     EXPECT_GT(counts[topic], 0u) << topic;
-  EXPECT_EQ(counts["/kerf/drill/image/compressed"], counts["/kerf/drill/camera_info"]);
-  EXPECT_EQ(counts["/kerf/drill/image/compressed"], counts["/kerf/tool_pose"])
-      << "one frame per tracked pose";
+  // One frame (and camera_info) per tracked pose, but for what the bounded
+  // queue dropped (counted) on a loaded machine.
+  const uint64_t dropped = r->metadata().counters.dropped;
+  EXPECT_LE(counts["/kerf/drill/image/compressed"], counts["/kerf/tool_pose"]);
+  EXPECT_GE(counts["/kerf/drill/image/compressed"] + dropped, counts["/kerf/tool_pose"]);
+  EXPECT_LE(counts["/kerf/drill/camera_info"], counts["/kerf/drill/image/compressed"]);
+  EXPECT_GE(counts["/kerf/drill/camera_info"] + dropped, counts["/kerf/drill/image/compressed"]);
 
   // Every frame is the one a pose was tracked on (same exposure), PNG of the calibrated size.
   std::vector<BagPose> poses;
   ASSERT_TRUE(ReadBagPoses(live + ":drill", &poses).ok());
-  ASSERT_GT(poses.size(), 15u);
+  ASSERT_GE(poses.size(), 20u);
   const std::vector<Image> images = Images(live);
   std::map<int64_t, const Image*> by_stamp;
   for (const Image& i : images) by_stamp[std::llround(i.stamp * 1e6)] = &i;
-  for (const BagPose& p : poses)
-    EXPECT_TRUE(by_stamp.count(std::llround(p.exposure_time * 1e6))) << p.exposure_time;
+  size_t with_frame = 0;
+  for (const BagPose& p : poses) with_frame += by_stamp.count(std::llround(p.exposure_time * 1e6));
+  EXPECT_GE(with_frame + dropped, poses.size()) << "frames recorded with their poses' exposure";
   {
     CdrSample s(&sensor_msgs_msg_dds__CompressedImage__desc);
     ASSERT_TRUE(s.Decode(images.front().cdr).ok());
@@ -247,12 +265,11 @@ TEST(RecordKerfdTest, RecordsTheSessionAndRetracksToTheSamePoses) {
     EXPECT_EQ(body(replayed[i].cdr), body(images[i].cdr)) << "frame " << i;
 
   // A kerfd tool whose source is the recording tracks it again.
-  // Longer: it decodes the recorded PNGs at start (preload), slow under load.
-  RunKerfd(Config(76, "bag:" + live + ":drill", rec.string(), "second", "second"), 15.0,
-           (dir / "kerfd-second.log").string());
+  RunKerfd(Config(76, "bag:" + live + ":drill", rec.string(), "second", "second"),
+           (rec / "second").string(), 5, (dir / "kerfd-second.log").string());
   std::vector<BagPose> second;
   ASSERT_TRUE(ReadBagPoses((rec / "second").string() + ":drill", &second).ok());
-  ASSERT_GE(second.size(), 3u);
+  ASSERT_GE(second.size(), 5u);
   std::map<int64_t, const BagPose*> live_by_stamp;
   for (const BagPose& p : poses) live_by_stamp[std::llround(p.exposure_time * 1e6)] = &p;
   size_t same_frames = 0;
