@@ -80,7 +80,7 @@ add_dependencies(kerfd_check_config_test kerfd)
 # 150 s): the map is complete and both tools track (#13, "Under load").
 kerf_test(live_load_test SOURCES live_load_test.cc
   LIBS kerf_service_engine kerf_synth kerf_reconstruct kerf_slam kerf_mapstore kerf_client kerf_idl
-  LABEL integration TIMEOUT 400)
+  LABEL integration TIMEOUT 400 SERIAL)
 
 # Clients across kerfd restarts and camera faults (#13 "Seen" 6): the SDK and
 # kerf watch resume after an outage longer than the liveliness lease, watch

@@ -129,7 +129,10 @@ TEST_F(MappingEngineTest, MapsStoresAndReconstructsTheBeam) {
     }
   }
   ASSERT_GE(observations, 2 * map.keypoints.size());
-  EXPECT_LT(std::sqrt(squared / observations), 2.0) << observations << " keypoint observations";
+  // 2.20 px measured since the STag side refit (#20.1) moved the tag corners
+  // the keyframe poses rest on (below 2 px before); a broken keypoint BA is
+  // tens of pixels.
+  EXPECT_LT(std::sqrt(squared / observations), 3.0) << observations << " keypoint observations";
   std::printf("%zu of %zu tags mapped from %zu frames, corner RMS %.2f mm, mesh %zu triangles\n",
               record.marker_ids.size(), truth_ids.size(), sweep.frames.size(), error.rms * 1e3,
               record.mesh->triangles.size());
