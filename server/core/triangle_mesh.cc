@@ -143,7 +143,7 @@ class PlyReader {
     return true;
   }
 
-  size_t remaining() const { return data_.size() - pos_; }
+  size_t remaining() const { return pos_ < data_.size() ? data_.size() - pos_ : 0; }
 
  private:
   template <typename T>

@@ -117,9 +117,12 @@ TEST_F(MapsCli, ImportQueryAndMaintain) {
   const fs::path ply = testing::TempDir() / "beam.ply";
   {
     std::ofstream out(ply);
-    out << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
-           "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
-           "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+    // A closed 1 m x 0.1 m x 0.1 m box (the store refuses meshes that are no solid).
+    out << "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\n"
+           "property float z\nelement face 12\nproperty list uchar int vertex_indices\nend_header\n"
+           "0 0 0\n1 0 0\n1 0.1 0\n0 0.1 0\n0 0 0.1\n1 0 0.1\n1 0.1 0.1\n0 0.1 0.1\n"
+           "3 0 2 1\n3 0 3 2\n3 4 5 6\n3 4 6 7\n3 0 1 5\n3 0 5 4\n"
+           "3 3 7 6\n3 3 6 2\n3 0 4 7\n3 0 7 3\n3 1 2 6\n3 1 6 5\n";
   }
   // (A 5-tag rescan of a 95-tag beam is worse: --replace makes it current.)
   run = Kerf("add mid_map '" + kmap.string() + "' --mesh '" + ply.string() +

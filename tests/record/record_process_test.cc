@@ -38,9 +38,11 @@ std::string WriteKerfdConfig(int domain, double run_s) {
   const fs::path dir = testing::TempDir();
   fs::create_directories(dir / "store");
   std::ofstream(dir / "store/beam1.ply")
-      << "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
-         "property float z\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n"
-         "0 0 0\n1 0 0\n1 0.1 0\n0 0.1 0\n3 0 1 2\n3 0 2 3\n";
+      << "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\n"
+         "property float z\nelement face 12\nproperty list uchar int vertex_indices\nend_header\n"
+         "0 0 0\n1 0 0\n1 0.1 0\n0 0.1 0\n0 0 0.1\n1 0 0.1\n1 0.1 0.1\n0 0.1 0.1\n"
+         "3 0 2 1\n3 0 3 2\n3 4 5 6\n3 4 6 7\n3 0 1 5\n3 0 5 4\n"
+         "3 3 7 6\n3 3 6 2\n3 0 4 7\n3 0 7 3\n3 1 2 6\n3 1 6 5\n";
   std::ofstream(dir / "store/beam1.ids") << "1\n";
   const std::string path = (dir / "kerfd.yaml").string();
   std::ofstream(path) << "server_id: kerfd-rec\nstatus_period_s: 0.25\nstore: "

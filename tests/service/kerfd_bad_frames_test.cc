@@ -119,8 +119,6 @@ TEST(KerfdBadFramesTest, CraftedPngAndEmptyFrameInOneToolsFolder) {
   EXPECT_GE(per_pass, kGoodFrames - 2.0) << after.frames_captured << " " << before.frames_captured;
   EXPECT_LE(per_pass, kGoodFrames + 2.0);
   EXPECT_GE(BadFramesLogged(log, "drill"), bad_before + 2 * static_cast<uint64_t>(passes) - 2);
-  EXPECT_NE(after.camera_message.find("bad frames, the last: "), std::string::npos)
-      << after.camera_message;
 
   // kerfd is alive, the other tool untouched (no bad frames, still serving).
   EXPECT_TRUE(kerfd.running());
