@@ -8,7 +8,11 @@ set(KERF_FUZZ_SECONDS 10 CACHE STRING "seconds each fuzz target runs under ctest
 
 add_custom_target(kerf_fuzz_targets)
 function(kerf_fuzz_target name)
-  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  # CORPUS: the seed folder (default corpus/NAME in the source tree).
+  cmake_parse_arguments(ARG "" "CORPUS" "LIBS" ${ARGN})
+  if(NOT ARG_CORPUS)
+    set(ARG_CORPUS ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})
+  endif()
   set(target fuzz_${name})
   if(KERF_FUZZ)
     add_executable(${target} ${name}_fuzz.cc)
@@ -30,7 +34,7 @@ function(kerf_fuzz_target name)
   add_test(NAME ${target}
     COMMAND ${target} -max_total_time=${seconds} -timeout=10 -rss_limit_mb=3072
             -max_len=65536 -artifact_prefix=${CMAKE_CURRENT_BINARY_DIR}/
-            ${scratch} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})
+            ${scratch} ${ARG_CORPUS})
   set_tests_properties(${target} PROPERTIES LABELS fuzz TIMEOUT 180
     ENVIRONMENT "TMPDIR=${CMAKE_CURRENT_BINARY_DIR}")
 endfunction()
@@ -45,7 +49,8 @@ kerf_fuzz_target(scene LIBS kerf_synth)
 kerf_fuzz_target(kerfd_config LIBS kerf_service)
 kerf_fuzz_target(tum LIBS kerf_core)
 kerf_fuzz_target(board_spec LIBS kerf_core)
-kerf_fuzz_target(stag_codebook LIBS kerf_markers)
+# Seeded with the real codebooks, read from ../shared (never copied in).
+kerf_fuzz_target(stag_codebook LIBS kerf_markers CORPUS ${KERF_SHARED_DATA_DIR}/stag)
 
 # Writes the seed corpus (valid files of every format, from the writers) and
 # the crafted regression inputs into corpus/: run once after a format change,

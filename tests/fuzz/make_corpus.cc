@@ -260,10 +260,7 @@ void TextCorpora() {
         "1765497600.033 0.1 0.2 0.31 0 0 0.0499792 0.9987503 12 0.183 tracking\n");
   Write("board_spec", "seed-chessboard", "chessboard:9x6:0.025");
   Write("board_spec", "seed-charuco", "charuco:5x7:0.04:0.03:DICT_4X4_50");
-  Write("stag_codebook", "seed.txt",
-        "101111111111111001111011011101100111101110101011\n"
-        "011000110110100011111010101101010110011100011010\n"
-        "110110000111010101000100101010101011100001110101\n");
+  // stag_codebook is seeded with ../shared/data/stag itself (CMakeLists.txt).
 }
 
 }  // namespace
